@@ -7,7 +7,7 @@ tests), then prints, all measured in this run on this machine:
 
 * the wall time of the ``dctval compare`` command in a fresh process (imports, numba cache
   load and report writing included) against the 15 s budget of issue 5;
-* the in-process stage timings of :func:`dctval.validate.compare.compare_log` (decode,
+* the in-process stage timings of :func:`dctval.app.compare.compare_log` (decode,
   detect, scenario, simulate, score, figures, write) with each stage's share of the total;
 * a baseline measured in the same run: a plain ``load_recording`` plus one ``simulate`` of the
   same span, and the ratio of the whole compare to it (what scoring and reporting add);
@@ -28,8 +28,8 @@ from pathlib import Path
 
 def make_log(path: Path, duration: float, scenario: str) -> None:
     """A ``duration`` s launch of the bundled preset, logged by the rig as BLF."""
-    from dctval.channels import load_channel_map
-    from dctval.cli._common import default_channel_map, default_dbc
+    from dctval.core.channels import load_channel_map
+    from dctval.core.resources import default_channel_map, default_dbc
     from dctval.io.dbc import load_dbc
     from dctval.io.encode import encode_recording, write_log
     from dctval.model.simulate import simulate
@@ -77,11 +77,11 @@ def main() -> int:
             print(f"  {name:<10} {sec:6.2f} s  {sec / t_cmd:6.1%} of the command")
 
         # baseline: decode + one simulate of the same span, in this process
+        from dctval.app.compare import POST, PRE, SIM_EXTRA, compare_log
         from dctval.io.decode import load_recording
         from dctval.launch.detect import detect_launches
         from dctval.model.control import replay_inputs_from_recording
         from dctval.model.simulate import simulate
-        from dctval.validate.compare import POST, PRE, SIM_EXTRA, compare_log
 
         tic = time.perf_counter()
         rec = load_recording(log)

@@ -63,7 +63,7 @@ def main() -> int:
     from dctval.model.assembly import pack
     from dctval.model.integrate import solve_ivp_run
     from dctval.model.layout import P_E_IDLE
-    from dctval.model.params import load_params
+    from dctval.model.params_toml import load_params
     from dctval.model.simulate import (
         initial_mode,
         resolve,

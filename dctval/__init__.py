@@ -12,8 +12,8 @@ from typing import Any
 __version__ = "0.1.0"
 
 _LAZY = {
-    "Recording": "dctval.recording",
-    "Signal": "dctval.recording",
+    "Recording": "dctval.core.recording",
+    "Signal": "dctval.core.recording",
     "FrameTable": "dctval.io.frames",
     "read_frames": "dctval.io.readers",
     "decode": "dctval.io.decode",
@@ -25,7 +25,7 @@ _LAZY = {
     "iso18571": "dctval.validate.iso18571",
     "sprague_geers": "dctval.validate.metrics",
     "russell": "dctval.validate.metrics",
-    "compare_log": "dctval.validate.compare",
+    "compare_log": "dctval.app.compare",
 }
 
 

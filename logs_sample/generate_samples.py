@@ -60,7 +60,7 @@ def rig_signals(rec, test_number: int):
     What the real ECUs put on the bus besides the mapped quantities: the ESP's own
     longitudinal acceleration, the seat-rail accelerometer, status bits and rig conditions.
     """
-    from dctval.recording import Signal
+    from dctval.core.recording import Signal
 
     t = rec["accel_x"].t
     ax = rec["accel_x"].values
@@ -111,8 +111,8 @@ def generate(sample: Sample, index: int, out_dir: Path, *, seed: int = SEED,
              duration: float = DURATION, formats: tuple[str, ...] | None = None,
              progress: bool | None = None) -> dict:
     """Simulate, encode and write one sample; returns a summary for the README."""
-    from dctval.channels import load_channel_map
-    from dctval.cli._common import default_channel_map, default_dbc
+    from dctval.core.channels import load_channel_map
+    from dctval.core.resources import default_channel_map, default_dbc
     from dctval.io.dbc import load_dbc
     from dctval.io.encode import encode_recording, write_log
     from dctval.model.scenarios import resolve_scenario
@@ -148,7 +148,7 @@ def generate(sample: Sample, index: int, out_dir: Path, *, seed: int = SEED,
 
 #: Sources whose change changes the samples (relative to the repository root).
 SOURCE_GLOBS = ("dctval/model/**/*.py", "dctval/model/presets/*.toml", "dctval/io/encode.py",
-                "dctval/io/writers.py", "dctval/channels.py", "dctval/recording.py",
+                "dctval/io/writers.py", "dctval/core/channels.py", "dctval/core/recording.py",
                 "dbc/dctval_rig.dbc", "dbc/dctval_rig.map.toml",
                 "logs_sample/generate_samples.py", "logs_sample/virtual_vehicle.toml")
 
@@ -247,8 +247,32 @@ def update_readme(out_dir: Path) -> None:
                       encoding="utf-8")
 
 
+def check(out_dir: Path = HERE) -> list[str]:
+    """Problems of the committed samples in ``out_dir``: files that differ from
+    ``MANIFEST.json``, or a source fingerprint that no longer matches today's sources.
+    An empty list means the samples are current."""
+    import hashlib
+    import json
+
+    manifest = json.loads((out_dir / "MANIFEST.json").read_text(encoding="utf-8"))
+    problems = []
+    for name, sha in manifest["files"].items():
+        path = out_dir / name
+        if not path.is_file():
+            problems.append(f"{name}: listed in MANIFEST.json but missing")
+        elif hashlib.sha256(path.read_bytes()).hexdigest() != sha:
+            problems.append(f"{name}: differs from MANIFEST.json")
+    if manifest["sources"] != source_fingerprint():
+        problems.append("the model, preset, DBC, encoder or generator changed since the samples "
+                        "were made (MANIFEST.json source fingerprint mismatch)")
+    return problems
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument("--check", action="store_true",
+                        help="only check that the committed samples match today's sources "
+                             "(exit 1 when stale)")
     parser.add_argument("-o", "--out", type=Path, default=HERE, help="output folder")
     parser.add_argument("--only", action="append", metavar="STEM",
                         help="only these samples (stem or its end, e.g. 'wet'); repeatable")
@@ -256,6 +280,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=DURATION,
                         help="simulated time after the idle stretch [s]")
     args = parser.parse_args(argv)
+    if args.check:
+        problems = check(args.out)
+        for problem in problems:
+            print(f"stale sample: {problem}", file=sys.stderr)
+        if problems:
+            print("run `python logs_sample/generate_samples.py` and commit logs_sample/ in one "
+                  "commit", file=sys.stderr)
+            return 1
+        print("the samples match MANIFEST.json and today's sources")
+        return 0
     os.environ["TZ"] = "UTC"
     time.tzset()
     chosen = [(i, s) for i, s in enumerate(SAMPLES)

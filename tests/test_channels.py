@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from dctval.channels import QUANTITIES, ChannelMap, load_channel_map, si_conversion, to_si
-from dctval.errors import InputError
+from dctval.core.channels import QUANTITIES, ChannelMap, load_channel_map, si_conversion, to_si
+from dctval.core.errors import InputError
 
 
 @pytest.mark.parametrize(
@@ -69,7 +69,7 @@ def test_channel_map_loading_and_errors(tmp_path) -> None:
 
 
 def test_toml_syntax_error_names_line_and_column(tmp_path) -> None:
-    from dctval.tomlfile import read_toml
+    from dctval.core.tomlfile import read_toml
 
     path = tmp_path / "x.toml"
     path.write_text('a = 1\nb = "unterminated\n', encoding="utf-8")

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from dctval.cli import SUBCOMMANDS, build_parser, main
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 
 
 def test_help_lists_available_subcommands(capsys) -> None:

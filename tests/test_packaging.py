@@ -21,7 +21,7 @@ def test_every_python_package_is_listed_in_pyproject() -> None:
 
 
 def test_bundled_dbc_and_map_exist_where_the_cli_looks() -> None:
-    from dctval.cli._common import default_channel_map, default_dbc
+    from dctval.core.resources import default_channel_map, default_dbc
 
     assert default_dbc().is_file()
     assert default_channel_map().is_file()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from dctval.progress import Progress
+from dctval.core.progress import Progress
 
 
 class FakeTerminal(io.StringIO):

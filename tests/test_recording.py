@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from dctval.channels import ChannelMap
-from dctval.errors import DctvalError
-from dctval.recording import Recording, RecordingMetadata, Signal, SignalSource
+from dctval.core.channels import ChannelMap
+from dctval.core.errors import DctvalError
+from dctval.core.recording import Recording, RecordingMetadata, Signal, SignalSource
 
 
 def _rec() -> Recording:

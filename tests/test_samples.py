@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
+from dctval.core.recording import Recording, Signal
 from dctval.model.virtual_vehicle import (
     SensorEffects,
     accelerometer,
@@ -18,7 +19,6 @@ from dctval.model.virtual_vehicle import (
     load_virtual_vehicle,
     perturb_params,
 )
-from dctval.recording import Recording, Signal
 
 SAMPLES_DIR = Path(__file__).resolve().parent.parent / "logs_sample"
 TOLERANCES = SAMPLES_DIR / "virtual_vehicle.toml"
@@ -36,7 +36,7 @@ def _generator():
 # -- virtual vehicle --------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def params():
-    load_params = pytest.importorskip("dctval.model.params").load_params
+    load_params = pytest.importorskip("dctval.model.params_toml").load_params
     return load_params()
 
 
@@ -194,22 +194,26 @@ def test_sidecar_scenario_loads(stem):
     assert (scenario.road_class, scenario.surface, scenario.grade) == pytest.approx(expected)
 
 
-def test_committed_samples_are_not_stale():
-    """The samples were made from today's sources: a stale sample is a defect, not a skip."""
-    import hashlib
+def test_stale_check_finds_a_changed_sample(tmp_path):
+    """The CI step ``generate_samples.py --check`` names a sample whose bytes changed and a
+    source fingerprint that no longer matches (the freshness check itself runs in CI)."""
     import json
+    import shutil
 
     gen = _generator()
     manifest = json.loads((SAMPLES_DIR / "MANIFEST.json").read_text())
-    for name, sha in manifest["files"].items():  # the manifest describes the committed files
-        assert hashlib.sha256((SAMPLES_DIR / name).read_bytes()).hexdigest() == sha, (
-            f"{name} differs from MANIFEST.json: run `python logs_sample/generate_samples.py` "
-            "and commit logs_sample/")
-    if manifest["sources"] != gen.source_fingerprint():
-        pytest.fail("the samples in logs_sample/ are stale: the model, preset, DBC, encoder or "
-                    "generator changed since they were made (MANIFEST.json fingerprint "
-                    "mismatch); run `python logs_sample/generate_samples.py` and commit "
-                    "logs_sample/ in one commit")
+    for name in [*manifest["files"], "MANIFEST.json"]:
+        shutil.copy(SAMPLES_DIR / name, tmp_path / name)
+    first = next(iter(manifest["files"]))
+    data = bytearray((tmp_path / first).read_bytes())
+    data[len(data) // 2] ^= 0x01
+    (tmp_path / first).write_bytes(bytes(data))
+    manifest["sources"] = "0" * 64
+    (tmp_path / "MANIFEST.json").write_text(json.dumps(manifest))
+    problems = gen.check(tmp_path)
+    assert any(p.startswith(f"{first}: differs") for p in problems)
+    assert any("fingerprint mismatch" in p for p in problems)
+    assert sum("differs" in p for p in problems) == 1
 
 
 def _regenerate(gen, stem: str, out: Path, monkeypatch) -> None:

@@ -9,9 +9,9 @@ import re
 import numpy as np
 import pytest
 
-from dctval.errors import InputError
-from dctval.study import STUDIES, StudyResult, StudyRun, run_study, study_scenarios
-from dctval.study_report import amplitude_spectrum, render_study_html, write_study
+from dctval.app.study import STUDIES, StudyResult, StudyRun, run_study, study_scenarios
+from dctval.core.errors import InputError
+from dctval.report.study import amplitude_spectrum, render_study_html, write_study
 
 
 def _need_model() -> None:
@@ -109,7 +109,7 @@ def test_amplitude_spectrum_reads_a_tones_amplitude():
 
 
 def test_report_marks_a_run_without_launch():
-    from dctval.recording import Recording, Signal
+    from dctval.core.recording import Recording, Signal
 
     t = np.arange(0, 1.0, 1e-3)
     rec = Recording([Signal("vehicle_speed", t, 0 * t, "m/s")])

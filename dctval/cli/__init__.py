@@ -2,7 +2,7 @@
 
 Each module in :data:`SUBCOMMANDS` defines ``add_parser(subparsers)`` (argparse only, so that
 ``--help`` is instant) and ``run(args) -> int`` (heavy imports inside). A
-:class:`~dctval.errors.DctvalError` ends as one line ``error: …`` and exit code 2; ``--debug``
+:class:`~dctval.core.errors.DctvalError` ends as one line ``error: …`` and exit code 2; ``--debug``
 shows the traceback.
 """
 
@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
         print("error: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # noqa: BLE001 - the one place that turns errors into lines
-        from dctval.errors import DctvalError
+        from dctval.core.errors import DctvalError
 
         if args.debug:
             raise

@@ -5,25 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-_PACKAGE = Path(__file__).resolve().parent.parent
+from dctval.core.resources import bundled_dbc_dir, default_channel_map, default_dbc
 
-
-def bundled_dbc_dir() -> Path:
-    """The folder of the bundled DBCs: ``dctval/dbc`` when installed, ``dbc/`` in a checkout."""
-    for candidate in (_PACKAGE / "dbc", _PACKAGE.parent / "dbc"):
-        if (candidate / "dctval_rig.dbc").is_file():
-            return candidate
-    return _PACKAGE.parent / "dbc"
-
-
-def default_dbc() -> Path:
-    """The bundled test-rig DBC."""
-    return bundled_dbc_dir() / "dctval_rig.dbc"
-
-
-def default_channel_map() -> Path:
-    """The channel map bundled with the test-rig DBC."""
-    return bundled_dbc_dir() / "dctval_rig.map.toml"
+__all__ = ["add_dbc_arguments", "bundled_dbc_dir", "default_channel_map", "default_dbc"]
 
 
 def add_dbc_arguments(parser: argparse.ArgumentParser) -> None:

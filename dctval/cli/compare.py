@@ -82,8 +82,8 @@ def compare_options(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``dctval compare``."""
-    from dctval.batch import CampaignResult
-    from dctval.validate.compare import compare_log
+    from dctval.app.campaign import CampaignResult
+    from dctval.app.compare import compare_log
     from dctval.validate.score import format_value
 
     result = compare_log(args.log, out_dir=args.output, **compare_options(args))

@@ -128,7 +128,7 @@ def signal_table(rec) -> list[str]:
 
 def _bus_dbcs(args: argparse.Namespace):
     """``--bus-dbc`` pairs → (channel → merged database, channel map)."""
-    from dctval.errors import InputError
+    from dctval.core.errors import InputError
     from dctval.io.decode import load_dbc, resolve_dbc_and_map
 
     if args.dbc or args.channel is not None:
@@ -149,7 +149,7 @@ def _bus_dbcs(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     """Decode ``args.log`` and print the summary; write ``args.output`` if given."""
-    from dctval.errors import InputError
+    from dctval.core.errors import InputError
     from dctval.io.data_warnings import data_warnings
     from dctval.io.decode import decode, load_dbc, resolve_dbc_and_map
     from dctval.io.readers import read_frames

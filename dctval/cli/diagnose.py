@@ -59,12 +59,12 @@ def run(args: argparse.Namespace) -> int:
     import json
     import warnings
 
-    from dctval.errors import InputError
+    from dctval.app.diagnosis import diagnose
+    from dctval.core.errors import InputError
     from dctval.io.data_warnings import data_warnings
     from dctval.io.decode import load_recording
     from dctval.launch.detect import detect_launches
     from dctval.launch.kpis import launch_kpis
-    from dctval.spectral.diagnosis import diagnose
 
     if not args.log.is_file():
         raise InputError(args.log, "log file not found")
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         message = (f"no launch found in {args.log}: no pedal / clutch-torque onset from "
                    "standstill followed by clutch lock-up")
     if args.plot:
-        from dctval.spectral.plots import plot_diagnosis
+        from dctval.report.diagnosis_plots import plot_diagnosis
 
         written = plot_diagnosis(diag, args.plot)
     else:

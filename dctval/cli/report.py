@@ -35,9 +35,9 @@ def add_parser(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``dctval report``."""
-    from dctval.batch import run_campaign
+    from dctval.app.campaign import run_campaign
     from dctval.cli.compare import compare_options
-    from dctval.errors import InputError
+    from dctval.core.errors import InputError
     from dctval.report.junit import FailedLog
 
     if args.jobs is not None and args.jobs < 1:

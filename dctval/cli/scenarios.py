@@ -36,7 +36,7 @@ def _resolve_names(names: list[str], seed: int):
     the names are positional, so a bad name is labelled ``scenario '<name>'`` and a conflict
     between names, whose message already names both, carries no option label.
     """
-    from dctval.errors import InputError
+    from dctval.core.errors import InputError
     from dctval.model.scenarios import resolve_scenario
 
     try:

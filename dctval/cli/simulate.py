@@ -53,8 +53,8 @@ def run(args: argparse.Namespace) -> int:
     """Simulate and write the output; prints a one-paragraph summary."""
     import math
 
-    from dctval.errors import InputError
-    from dctval.model.params import load_params
+    from dctval.core.errors import InputError
+    from dctval.model.params_toml import load_params
     from dctval.model.simulate import simulate
 
     for flag, value, unit in (("--duration", args.duration, "s"), ("--rate", args.rate, "Hz")):
@@ -89,11 +89,11 @@ def run(args: argparse.Namespace) -> int:
         if suffix in TABLE_WRITERS:
             getattr(rec, TABLE_WRITERS[suffix])(out)
         else:
-            from dctval.io.writers import write_recording_log
+            from dctval.io.encode import write_recording_log
 
             dbc = channel_map = None
             if args.dbc:
-                from dctval.channels import load_channel_map
+                from dctval.core.channels import load_channel_map
                 from dctval.io.dbc import load_dbc
 
                 dbc = load_dbc(args.dbc)

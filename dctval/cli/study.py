@@ -39,9 +39,10 @@ def run(args: argparse.Namespace) -> int:
     """Run the study and write the report; returns the exit code."""
     import math
 
-    from dctval.errors import InputError
-    from dctval.study import TABLE_KPIS, run_study
-    from dctval.study_report import write_study
+    from dctval.app.study import run_study
+    from dctval.core.errors import InputError
+    from dctval.report.study import write_study
+    from dctval.validate.study_results import TABLE_KPIS
 
     if not (args.duration > 0 and math.isfinite(args.duration)):
         raise InputError(None, f"must be a positive number of s, got {args.duration:g}",
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     params = None
     source = "bundled preset"
     if args.params is not None:
-        from dctval.model.params import load_params
+        from dctval.model.params_toml import load_params
 
         params = load_params(args.params)
         source = str(args.params)

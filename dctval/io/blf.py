@@ -38,10 +38,10 @@ from typing import cast
 import numpy as np
 from can.io.blf import TSystemTime, systemtime_to_timestamp
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
+from dctval.core.progress import Progress
 from dctval.io import blf_objects as obj
 from dctval.io.frames import MAX_DATA, FrameTable, ReadReport
-from dctval.progress import Progress
 
 #: signature, header size, application id/version (4 B), bin log version (4 B), file size,
 #: uncompressed size, object count, objects read, start and stop SYSTEMTIME (python-can layout).

@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:                       # the CLI imports this module before numpy
-    from dctval.recording import Recording
+    from dctval.core.recording import Recording
 
 #: How many DLC-mismatched messages are listed one by one.
 TOP_DLC = 5

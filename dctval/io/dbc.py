@@ -1,7 +1,7 @@
 """Loading DBC files with cantools: one or several merged, with one-line errors.
 
 ``load_dbc("rig.dbc")`` or ``load_dbc(["rig.dbc", "vehicle.dbc"])`` returns one cantools
-``Database``. A syntax error becomes an :class:`~dctval.errors.InputError` naming the file and
+``Database``. A syntax error becomes an :class:`~dctval.core.errors.InputError` naming the file and
 the line; a missing file, an unreadable one or a frame id defined twice with different
 contents (two DBCs that disagree) are errors too. The paths and sha256 of the files are kept
 on the database as ``db.dctval_sources`` (a list of ``(path, sha256)``) so that decoding can
@@ -17,7 +17,7 @@ from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 
 if TYPE_CHECKING:
     from cantools.database import Database

@@ -24,12 +24,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from dctval.channels import ChannelMap, load_channel_map
-from dctval.errors import InputError
+from dctval.core.channels import ChannelMap, load_channel_map
+from dctval.core.errors import InputError
+from dctval.core.recording import Recording, RecordingMetadata, Signal, SignalSource
 from dctval.io.dbc import dbc_label, dbc_sources, file_sha256, load_dbc
 from dctval.io.frames import FrameTable
 from dctval.io.message_decoder import MessagePlan
-from dctval.recording import Recording, RecordingMetadata, Signal, SignalSource
 
 if TYPE_CHECKING:
     from cantools.database import Database
@@ -139,7 +139,7 @@ def decode(frames: FrameTable,
 def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel: int | None,
             progress: bool | None, hasher) -> Recording:
     """:func:`decode` with one database; ``hasher`` from :func:`_hash_in_background`."""
-    from dctval.progress import Progress
+    from dctval.core.progress import Progress
 
     if isinstance(dbc, (str, PathLike, list, tuple)):
         dbc = load_dbc(dbc)
@@ -377,7 +377,7 @@ def resolve_dbc_and_map(
     installed package) counts too — otherwise no map (quantities are then unavailable,
     signals are not).
     """
-    from dctval.cli._common import default_channel_map, default_dbc
+    from dctval.core.resources import default_channel_map, default_dbc
 
     if dbc_paths is None or (not isinstance(dbc_paths, (str, PathLike)) and not dbc_paths):
         paths = [default_dbc()]

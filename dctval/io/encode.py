@@ -1,4 +1,4 @@
-"""Encode a :class:`~dctval.recording.Recording` back into CAN frames with a DBC.
+"""Encode a :class:`~dctval.core.recording.Recording` back into CAN frames with a DBC.
 
 This is the inverse of :mod:`dctval.io.decode`: every DBC message that has a
 ``GenMsgCycleTime`` is sent at its own cycle time, with a seeded timing jitter, and every
@@ -6,7 +6,7 @@ signal of it is filled from the recording:
 
 1. a signal of the recording named ``"Message.Signal"`` (a decoded recording round-trips), or
 2. the canonical quantity the channel map assigns to that DBC signal, read in SI with
-   :meth:`Recording.quantity` and converted back to the DBC's unit (:mod:`dctval.channels`),
+   :meth:`Recording.quantity` and converted back to the DBC's unit (:mod:`dctval.core.channels`),
 3. otherwise a *counter* (name contains ``counter``, ``cnt``, ``alive`` or ``rolling``)
    counts up by one per frame, modulo its bit range, and every other signal is sent at its
    DBC initial value (``GenSigStartValue``), or 0, clipped into [minimum, maximum].
@@ -30,15 +30,16 @@ from __future__ import annotations
 import re
 import zlib
 from dataclasses import dataclass
+from os import PathLike
 from typing import Any
 
 import numpy as np
 
-from dctval.channels import QUANTITIES, ChannelMap, si_conversion
-from dctval.errors import InputError
+from dctval.core.channels import QUANTITIES, ChannelMap, si_conversion
+from dctval.core.errors import InputError
+from dctval.core.recording import Recording, Signal
 from dctval.io.frames import MAX_DATA, FrameTable, ReadReport
-from dctval.io.writers import WRITERS, write_log, write_recording_log
-from dctval.recording import Recording, Signal
+from dctval.io.writers import WRITERS, write_log
 
 __all__ = ["WRITERS", "DEFAULT_JITTER", "SignalLayout", "encode_recording", "frame_times",
            "pack_signal", "signal_layout", "to_raw", "write_log", "write_recording_log"]
@@ -378,4 +379,49 @@ def encode_recording(rec: Recording, dbc: Any, channel_map: ChannelMap | None = 
     frames = frames.select(order)
     frames.report = report
     report.count("frames", len(frames))
+    return frames
+
+
+def write_recording_log(rec: Any, path: str | PathLike[str], dbc: Any = None,
+                        channel_map: Any = None, *, seed: int = 0, jitter: float | None = None,
+                        start_time: float = 0.0, progress: bool | None = None) -> FrameTable:
+    """Encode a recording with a DBC and write it as a CAN log (e.g. ``dctval simulate -o x.blf``).
+
+    Parameters
+    ----------
+    rec
+        The recording (a simulation with canonical quantities in SI, or a decoded log).
+    path
+        Output log; the suffix picks the format (:data:`WRITERS`).
+    dbc
+        A cantools database, or ``None`` for the bundled test-rig DBC.
+    channel_map
+        The channel map; ``None`` for the map bundled with the rig DBC (when ``dbc`` is
+        ``None``) or the recording's own map.
+    seed
+        Seed of the frame timing jitter.
+    jitter
+        Timing jitter, 1 σ [s]; default :data:`dctval.io.encode.DEFAULT_JITTER`.
+    start_time
+        POSIX time of the recording's ``t = 0`` [s].
+    progress
+        Progress bar on a terminal.
+
+    Returns
+    -------
+    FrameTable
+        The frames written, with the encoder's report.
+    """
+    if dbc is None:
+        from dctval.core.channels import load_channel_map
+        from dctval.core.resources import default_channel_map, default_dbc
+        from dctval.io.dbc import load_dbc
+
+        dbc = load_dbc(default_dbc())
+        if channel_map is None:
+            channel_map = load_channel_map(default_channel_map())
+    frames = encode_recording(rec, dbc, channel_map, seed=seed,
+                              jitter=DEFAULT_JITTER if jitter is None else jitter,
+                              start_time=start_time)
+    write_log(frames, path, progress=progress)
     return frames

@@ -21,9 +21,9 @@ import can
 import numpy as np
 from can.util import channel2int
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
+from dctval.core.progress import Progress
 from dctval.io.frames import MAX_DATA, FrameTable, ReadReport
-from dctval.progress import Progress
 
 #: Rows per chunk of the generic path.
 CHUNK_FRAMES = 1 << 16

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 from dctval.io.frames import FrameTable
 
 #: A frame reader: ``reader(path, *, progress=None) -> FrameTable``.

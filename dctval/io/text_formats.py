@@ -32,10 +32,10 @@ from typing import Any, TextIO
 from can.io.asc import ASCReader
 from can.io.canutils import CanutilsLogReader
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
+from dctval.core.progress import Progress
 from dctval.io.frames import FrameTable, ReadReport
 from dctval.io.logreader import FrameBuilder
-from dctval.progress import Progress
 
 _DATE = re.compile(r"date\s+\w+\s+(?P<date>.+)", re.IGNORECASE)
 _BASE = re.compile(r"base\s+(?P<base>hex|dec)(?:\s+timestamps\s+(?P<ts>absolute|relative))?",

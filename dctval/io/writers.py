@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
+from dctval.core.progress import Progress
 from dctval.io.frames import FrameTable
-from dctval.progress import Progress
 
 
 def _messages(frames: FrameTable, progress: Progress | None = None):
@@ -231,50 +231,3 @@ def write_log(frames: FrameTable, path: str | PathLike[str], *,
         except BaseException:
             path.unlink(missing_ok=True)  # no half-written log left behind
             raise
-
-
-def write_recording_log(rec: Any, path: str | PathLike[str], dbc: Any = None,
-                        channel_map: Any = None, *, seed: int = 0, jitter: float | None = None,
-                        start_time: float = 0.0, progress: bool | None = None) -> FrameTable:
-    """Encode a recording with a DBC and write it as a CAN log (e.g. ``dctval simulate -o x.blf``).
-
-    Parameters
-    ----------
-    rec
-        The recording (a simulation with canonical quantities in SI, or a decoded log).
-    path
-        Output log; the suffix picks the format (:data:`WRITERS`).
-    dbc
-        A cantools database, or ``None`` for the bundled test-rig DBC.
-    channel_map
-        The channel map; ``None`` for the map bundled with the rig DBC (when ``dbc`` is
-        ``None``) or the recording's own map.
-    seed
-        Seed of the frame timing jitter.
-    jitter
-        Timing jitter, 1 σ [s]; default :data:`dctval.io.encode.DEFAULT_JITTER`.
-    start_time
-        POSIX time of the recording's ``t = 0`` [s].
-    progress
-        Progress bar on a terminal.
-
-    Returns
-    -------
-    FrameTable
-        The frames written, with the encoder's report.
-    """
-    from dctval.io.encode import DEFAULT_JITTER, encode_recording
-
-    if dbc is None:
-        from dctval.channels import load_channel_map
-        from dctval.cli._common import default_channel_map, default_dbc
-        from dctval.io.dbc import load_dbc
-
-        dbc = load_dbc(default_dbc())
-        if channel_map is None:
-            channel_map = load_channel_map(default_channel_map())
-    frames = encode_recording(rec, dbc, channel_map, seed=seed,
-                              jitter=DEFAULT_JITTER if jitter is None else jitter,
-                              start_time=start_time)
-    write_log(frames, path, progress=progress)
-    return frames

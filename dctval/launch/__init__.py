@@ -2,7 +2,7 @@
 
 Pure array functions live in :mod:`.jerk`, :mod:`.clutch`, :mod:`.comfort` and
 :mod:`.drivability`; :func:`detect_launches` and :func:`launch_kpis` are thin wrappers that take
-a :class:`~dctval.recording.Recording`.
+a :class:`~dctval.core.recording.Recording`.
 """
 
 from dctval.launch.clutch import slip_power, slip_speed, slip_work

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dctval.core.recording import Recording
 from dctval.launch.config import DEFAULT_CONFIG, LaunchConfig
-from dctval.recording import Recording
 
 WHEELS = ("wheel_speed_fl", "wheel_speed_fr", "wheel_speed_rl", "wheel_speed_rr")
 
@@ -104,7 +104,7 @@ def detect_launches(rec: Recording, config: LaunchConfig | None = None) -> list[
     Parameters
     ----------
     rec
-        A decoded test or a simulation (canonical quantities, see :mod:`dctval.channels`).
+        A decoded test or a simulation (canonical quantities, see :mod:`dctval.core.channels`).
     config
         Thresholds; :data:`~dctval.launch.config.DEFAULT_CONFIG` by default.
 

@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 from scipy import signal as sps
 
-from dctval.recording import Signal
+from dctval.core.recording import Signal
 
 
 def to_uniform(t: np.ndarray, values: np.ndarray, rate: float | None = None,
@@ -55,7 +55,7 @@ def to_uniform(t: np.ndarray, values: np.ndarray, rate: float | None = None,
 
 def signal_uniform(sig: Signal, rate: float | None = None, t0: float | None = None,
                    t1: float | None = None) -> tuple[np.ndarray, np.ndarray, float]:
-    """:func:`to_uniform` of a :class:`~dctval.recording.Signal` (values as float)."""
+    """:func:`to_uniform` of a :class:`~dctval.core.recording.Signal` (values as float)."""
     return to_uniform(sig.t, sig.values.astype(np.float64), rate, t0, t1)
 
 

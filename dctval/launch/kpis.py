@@ -46,13 +46,13 @@ import warnings
 
 import numpy as np
 
+from dctval.core.recording import Recording
 from dctval.launch import clutch as clutch_mod
 from dctval.launch.comfort import comfort_values
 from dctval.launch.config import DEFAULT_CONFIG, LaunchConfig
 from dctval.launch.detect import Launch, detect_launches, vehicle_speed_signal
 from dctval.launch.drivability import engine_flare, initial_kick, response_delay, shuffle
 from dctval.launch.jerk import jerk, jerk_from_speed, jerk_stats, signal_uniform, to_uniform
-from dctval.recording import Recording
 
 NAN = float("nan")
 _PAD = 2.0  # [s] of signal either side of the launch, for filters to settle

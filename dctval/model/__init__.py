@@ -2,7 +2,7 @@
 
 Public entry points (imported lazily, so ``import dctval.model`` does not compile anything):
 
-* :func:`simulate` — a launch in a driving scenario → :class:`~dctval.recording.Recording`;
+* :func:`simulate` — a launch in a driving scenario → :class:`~dctval.core.recording.Recording`;
 * :func:`load_params`, :class:`VehicleParams` — parameters (bundled preset + user TOML);
 * :class:`ReplayInputs`, :func:`replay_inputs_from_recording` — re-simulate a test with its inputs;
 * :func:`modal_analysis` — modes of the linearised model.

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from dctval.errors import DctvalError, InputError
+from dctval.core.errors import DctvalError, InputError
 from dctval.model.engine import mean_torque
 from dctval.model.layout import (
     P_CL_FMAX,

@@ -54,7 +54,7 @@ def linearise(params=None, *, surface: str = "dry-asphalt", eps: float = 1e-6):
         The Jacobian (n × n), the state indices it covers, and the packed model data.
     """
     from dctval.model.assembly import pack, rhs
-    from dctval.model.params import load_params
+    from dctval.model.params_toml import load_params
     from dctval.model.road import make_road
     from dctval.model.simulate import initial_mode, static_equilibrium
     from dctval.model.surfaces import SURFACES

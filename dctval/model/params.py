@@ -8,18 +8,18 @@ A user TOML overrides any subset of it::
     [clutch]
     mu_kinetic = 0.28
 
-:func:`load_params` raises :class:`~dctval.errors.InputError` naming the key for an unknown
+:func:`load_params` raises :class:`~dctval.core.errors.InputError` naming the key for an unknown
 table or key, a wrong type, a negative stiffness/mass/damping, or a missing table in the preset.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from os import PathLike
-from pathlib import Path
-from typing import Any, ClassVar
+from typing import ClassVar
 
-PRESET_DIR = Path(__file__).resolve().parent / "presets"
+from dctval.core.resources import preset_dir
+
+PRESET_DIR = preset_dir()
 DEFAULT_PRESET = PRESET_DIR / "compact_dct.toml"
 
 
@@ -512,35 +512,3 @@ class VehicleParams:
         """Body + powertrain + four wheels [kg]."""
         s = self.suspension.unsprung_mass
         return self.body.mass + self.mounts.mass + 2.0 * (s[0] + s[1])
-
-    def with_changes(self, **tables: dict[str, Any]) -> VehicleParams:
-        """A copy with some fields of some subsystems replaced: ``with_changes(clutch={...})``."""
-        from dctval.model.params_toml import apply_tables
-
-        return apply_tables(self, tables, None)
-
-
-def load_params(path: str | PathLike[str] | None = None, *,
-                preset: str | PathLike[str] | None = None) -> VehicleParams:
-    """Load the vehicle parameters: the bundled preset, overridden by ``path`` if given.
-
-    Parameters
-    ----------
-    path
-        A user TOML overriding any subset of the preset's tables and keys.
-    preset
-        A complete preset to start from (default: ``presets/compact_dct.toml``).
-
-    Returns
-    -------
-    VehicleParams
-
-    Raises
-    ------
-    InputError
-        Unknown table or key, wrong type or shape, negative stiffness/mass/damping, a missing
-        table or key in a preset; the message names the file and the key.
-    """
-    from dctval.model.params_toml import load_params_toml
-
-    return load_params_toml(path, preset=preset)

@@ -1,7 +1,7 @@
 """Reading and checking the vehicle parameters from TOML (see :mod:`dctval.model.params`).
 
 A preset must hold every table and key; a user file overrides any subset. Every problem is an
-:class:`~dctval.errors.InputError` naming the file and the key (``key clutch.mu_kinetic``).
+:class:`~dctval.core.errors.InputError` naming the file and the key (``key clutch.mu_kinetic``).
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
+from dctval.core.tomlfile import read_toml
 from dctval.model.params import (
     DEFAULT_PRESET,
     BodyParams,
@@ -30,7 +31,6 @@ from dctval.model.params import (
     TyreParams,
     VehicleParams,
 )
-from dctval.tomlfile import read_toml
 
 _TABLES: dict[str, type] = {
     "engine": EngineParams,
@@ -217,7 +217,7 @@ def _shape_of(raw: Any, annotation: Any) -> Any:
 
 def load_params_toml(path: str | PathLike[str] | None = None, *,
                 preset: str | PathLike[str] | None = None) -> VehicleParams:
-    """The implementation of :func:`dctval.model.params.load_params` (see there)."""
+    """The implementation of :func:`load_params` (see there)."""
     preset_path = Path(preset) if preset is not None else DEFAULT_PRESET
     params = _from_preset(preset_path)
     sources = [str(preset_path)]
@@ -229,3 +229,27 @@ def load_params_toml(path: str | PathLike[str] | None = None, *,
         sources.append(str(user))
         digest.update(user.read_bytes())
     return replace(params, source=tuple(sources), sha256=digest.hexdigest())
+
+
+def load_params(path: str | PathLike[str] | None = None, *,
+                preset: str | PathLike[str] | None = None) -> VehicleParams:
+    """Load the vehicle parameters: the bundled preset, overridden by ``path`` if given.
+
+    Parameters
+    ----------
+    path
+        A user TOML overriding any subset of the preset's tables and keys.
+    preset
+        A complete preset to start from (default: ``presets/compact_dct.toml``).
+
+    Returns
+    -------
+    VehicleParams
+
+    Raises
+    ------
+    InputError
+        Unknown table or key, wrong type or shape, negative stiffness/mass/damping, a missing
+        table or key in a preset; the message names the file and the key.
+    """
+    return load_params_toml(path, preset=preset)

@@ -57,7 +57,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 
 #: Reference spatial frequency n0 [1/m] of ISO 8608 / GB 7031.
 N0 = 0.1

@@ -4,7 +4,7 @@ A :class:`Scenario` fixes the driving environment of one launch. Named scenarios
 the fields they are about, so they combine: ``["road-B", "wet"]`` is a class-B road with a wet
 surface, ``["road-C", "slope-10"]`` a class-C road onto a 10 % ramp. Two names that set the same
 field to different values (``road-B`` + ``road-C``, ``flat`` + ``slope-8``, ``wet`` + ``ice``)
-are an :class:`~dctval.errors.InputError`.
+are an :class:`~dctval.core.errors.InputError`.
 
 ========================= ==================================================================
 name                      sets
@@ -34,10 +34,11 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
+from dctval.core.resources import scenario_examples_dir
+from dctval.core.tomlfile import parse_toml
 from dctval.model.road import ROAD_CLASSES, RoadProfile, make_road
 from dctval.model.surfaces import SURFACES, Surface
-from dctval.tomlfile import parse_toml
 
 
 @dataclass(frozen=True)
@@ -340,7 +341,7 @@ def _at(text: str, key: str) -> str:
 
 
 #: Example scenario files shipped with dctval (``dctval/model/scenarios/*.toml``).
-EXAMPLES_DIR = Path(__file__).resolve().parent / "scenarios"
+EXAMPLES_DIR = scenario_examples_dir()
 
 
 def example_scenario_files() -> list[Path]:

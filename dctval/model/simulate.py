@@ -1,4 +1,4 @@
-"""Simulate a launch: :func:`simulate` → a :class:`~dctval.recording.Recording`.
+"""Simulate a launch: :func:`simulate` → a :class:`~dctval.core.recording.Recording`.
 
 The run starts from the static equilibrium of the car held by its brakes (clutch 1 open, engine
 idling, 1st gear engaged, 2nd pre-selected), so nothing jumps at t = 0 — on a slope the tyres
@@ -33,7 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
+from dctval.core.recording import Recording, RecordingMetadata, Signal
 from dctval.model.assembly import ModelData, pack, rhs
 from dctval.model.control import ReplayInputs
 from dctval.model.integrate import rk4_chunk, sample
@@ -96,8 +97,8 @@ from dctval.model.layout import (
     U,
     V,
 )
-from dctval.model.params import VehicleParams, load_params
-from dctval.recording import Recording, RecordingMetadata, Signal
+from dctval.model.params import VehicleParams
+from dctval.model.params_toml import load_params
 
 #: Simulated seconds per chunk between progress updates.
 CHUNK = 0.25
@@ -215,7 +216,7 @@ def _integrate(params: VehicleParams, sc, *, duration: float, inputs: ReplayInpu
     The one integration path of :func:`simulate` and :func:`simulate_states`: the RK4 runs in
     chunks of ``CHUNK`` seconds so a progress bar can follow it on a terminal.
     """
-    from dctval.progress import Progress
+    from dctval.core.progress import Progress
 
     if not (duration > 0 and np.isfinite(duration)):
         raise InputError(None, f"duration must be positive, got {duration}")
@@ -273,7 +274,8 @@ def simulate(scenario="flat", params: VehicleParams | None = None, *, duration: 
         A :class:`~dctval.model.scenarios.Scenario`, a scenario name (``"road-B"``), several
         names to combine (``["road-B", "wet"]``) or a scenario TOML path.
     params
-        Vehicle parameters (default: the bundled preset, :func:`~dctval.model.params.load_params`).
+        Vehicle parameters (default: the bundled preset,
+        :func:`~dctval.model.params_toml.load_params`).
     duration
         Simulated time [s] from t = 0 (standstill; pedal onset at ``driver.launch_delay``).
     seed
@@ -322,7 +324,7 @@ def simulate(scenario="flat", params: VehicleParams | None = None, *, duration: 
 
 def build_recording(t: np.ndarray, y: np.ndarray, aux: np.ndarray, data: ModelData,
                     params: VehicleParams) -> Recording:
-    """The simulated signals as a :class:`~dctval.recording.Recording`."""
+    """The simulated signals as a :class:`~dctval.core.recording.Recording`."""
     # wheel speed sensors: ω times the rolling radius under the static load (what an ESP's
     # calibrated dynamic radius gives)
     r_front, r_rear = data.reference[0, 1], data.reference[2, 1]

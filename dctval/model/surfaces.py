@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 
 
 @njit(cache=True)
@@ -217,7 +217,7 @@ SURFACES: dict[str, Surface] = {
 
 
 def get_surface(name: str) -> Surface:
-    """The registered surface ``name``; an :class:`~dctval.errors.InputError` lists the known."""
+    """The registered surface ``name``; an ``InputError`` lists the known."""
     try:
         return SURFACES[name]
     except KeyError:

@@ -62,7 +62,7 @@ import math
 import numpy as np
 from numba import njit
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 from dctval.model.road import road_height_slope
 from dctval.model.surfaces import adhesion_coefficient
 

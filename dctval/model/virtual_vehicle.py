@@ -50,9 +50,9 @@ from typing import Any
 
 import numpy as np
 
-from dctval.errors import InputError
-from dctval.recording import Recording, Signal
-from dctval.tomlfile import read_toml
+from dctval.core.errors import InputError
+from dctval.core.recording import Recording, Signal
+from dctval.core.tomlfile import read_toml
 
 
 @dataclass(frozen=True)
@@ -361,7 +361,7 @@ def virtual_test_drive(scenario: Any, vehicle: VirtualVehicle, *, seed: int,
     progress
         Progress bar of the simulation on a terminal.
     """
-    from dctval.model.params import load_params
+    from dctval.model.params_toml import load_params
     from dctval.model.simulate import simulate
 
     nominal = params if params is not None else load_params()

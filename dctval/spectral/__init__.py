@@ -3,7 +3,7 @@ attributed spectral diagnosis of a launch.
 
 Public API: :func:`amplitude_spectrum`, :func:`welch_psd`, :func:`spectrogram`,
 :func:`order_track`, :func:`campbell`, :func:`find_peaks`, :class:`Peak` and
-``dctval.spectral.diagnosis.diagnose``. Plots live in :mod:`dctval.spectral.plots`
+``dctval.app.diagnosis.diagnose``. Plots live in :mod:`dctval.report.diagnosis_plots`
 (matplotlib imported lazily).
 """
 

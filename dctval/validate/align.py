@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dctval.recording import Recording
+from dctval.core.recording import Recording
 
 #: Quantities compared as time histories, and where they come from.
 SPEED_QUANTITIES = ("engine_speed", "clutch1_speed")

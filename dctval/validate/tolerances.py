@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from importlib import resources
 from os import PathLike
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 
 VERDICTS = ("pass", "warn", "fail", "skip")
 
@@ -149,7 +149,7 @@ def load_tolerances(path: str | PathLike[str] | None = None) -> dict[str, Tolera
     tolerances = default_tolerances()
     if path is None:
         return tolerances
-    from dctval.tomlfile import read_toml
+    from dctval.core.tomlfile import read_toml
 
     data = read_toml(path, "tolerance")
     tolerances.update(_parse(data, str(path), tolerances))

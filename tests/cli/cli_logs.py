@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dctval.recording import Recording, Signal
+from dctval.core.recording import Recording, Signal
 
 START = 1718184600.0  # absolute time of t = 0 [s]
 
@@ -37,8 +37,8 @@ def standstill_recording(duration: float = 3.0, seed: int = 0) -> Recording:
 
 def write_standstill_log(path: Path, seed: int = 0) -> Path:
     """Encode :func:`standstill_recording` with the bundled rig DBC into ``path``."""
-    from dctval.channels import load_channel_map
-    from dctval.cli._common import default_channel_map, default_dbc
+    from dctval.core.channels import load_channel_map
+    from dctval.core.resources import default_channel_map, default_dbc
     from dctval.io.dbc import load_dbc
     from dctval.io.encode import encode_recording, write_log
 

@@ -175,7 +175,7 @@ def test_study_bad_duration(tmp_path, capsys, argv) -> None:
 
 
 def test_debug_shows_the_traceback(tmp_path) -> None:
-    from dctval.errors import InputError
+    from dctval.core.errors import InputError
 
     with pytest.raises(InputError, match="parameter file not found"):
         main(["--debug", "simulate", "--params", str(tmp_path / "none.toml")])

@@ -33,7 +33,7 @@ def model_log(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def compared(model_log, tmp_path_factory):
-    from dctval.validate.compare import compare_log
+    from dctval.app.compare import compare_log
 
     out = tmp_path_factory.mktemp("out")
     result = compare_log(model_log, scenario="flat", out_dir=out, command="test")
@@ -90,7 +90,7 @@ def test_cli_compare_exit_code_and_bad_tolerances(model_log, tmp_path):
 def test_sidecar_scenario_is_used_and_named(model_log, tmp_path):
     import shutil
 
-    from dctval.validate.compare import compare_log
+    from dctval.app.compare import compare_log
 
     log = tmp_path / "run7.blf"
     shutil.copy(model_log, log)
@@ -121,7 +121,7 @@ SAMPLE = Path(__file__).resolve().parents[2] / "logs_sample" / "launch_road_b.bl
 def test_compare_on_the_bundled_sample_log(tmp_path):
     import hashlib
 
-    from dctval.cli._common import default_dbc
+    from dctval.core.resources import default_dbc
 
     out = tmp_path / "road_b"
     code = main(["compare", str(SAMPLE), "-o", str(out), "--fail-on", "never"])

@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from dctval.channels import load_channel_map
 from dctval.cli import main
-from dctval.cli._common import default_channel_map, default_dbc
-from dctval.recording import Recording, Signal
+from dctval.core.channels import load_channel_map
+from dctval.core.recording import Recording, Signal
+from dctval.core.resources import default_channel_map, default_dbc
 
 
 def _launch_recording(launch: bool = True) -> Recording:

@@ -15,9 +15,9 @@ from cli_logs import write_corrupt_log, write_standstill_log  # noqa: E402
 from junit_schema import validate_junit  # noqa: E402
 from model_log import write_model_launch_log, write_tolerances  # noqa: E402
 
-from dctval.batch import CampaignResult, find_logs, run_campaign  # noqa: E402
+from dctval.app.campaign import CampaignResult, find_logs, run_campaign  # noqa: E402
 from dctval.cli import main  # noqa: E402
-from dctval.errors import InputError  # noqa: E402
+from dctval.core.errors import InputError  # noqa: E402
 from dctval.report.junit import FailedLog  # noqa: E402
 
 
@@ -154,7 +154,7 @@ def test_a_lost_worker_fails_only_its_log():
     from concurrent.futures import Future
     from concurrent.futures.process import BrokenProcessPool
 
-    from dctval.batch import _outcome
+    from dctval.app.campaign import _outcome
 
     lost, done = Future(), Future()
     lost.set_exception(BrokenProcessPool("A process in the process pool was terminated"))

@@ -20,7 +20,7 @@ from can_fixtures import (
     write_log,
 )
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 from dctval.io.blf import parse_blf, read_blf
 
 

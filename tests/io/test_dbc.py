@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from dctval.channels import QUANTITIES, load_channel_map, si_conversion
-from dctval.errors import InputError
+from dctval.core.channels import QUANTITIES, load_channel_map, si_conversion
+from dctval.core.errors import InputError
 from dctval.io.dbc import file_sha256, load_dbc
 
 REPO = Path(__file__).resolve().parents[2]

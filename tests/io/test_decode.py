@@ -10,8 +10,8 @@ import cantools
 import numpy as np
 import pytest
 
-from dctval.channels import load_channel_map
-from dctval.errors import InputError
+from dctval.core.channels import load_channel_map
+from dctval.core.errors import InputError
 from dctval.io.dbc import load_dbc
 from dctval.io.decode import decode
 from dctval.io.frames import FrameTable, ReadReport
@@ -347,7 +347,7 @@ def test_load_recording_defaults_to_rig_dbc_and_map(rig, tmp_path):
 
 
 def test_resolve_dbc_and_map_defaults(tmp_path):
-    from dctval.channels import ChannelMap
+    from dctval.core.channels import ChannelMap
     from dctval.io.decode import resolve_dbc_and_map
 
     paths, cmap = resolve_dbc_and_map()

@@ -10,8 +10,9 @@ import cantools
 import numpy as np
 import pytest
 
-from dctval.channels import ChannelMap, si_conversion
-from dctval.errors import InputError
+from dctval.core.channels import ChannelMap, si_conversion
+from dctval.core.errors import InputError
+from dctval.core.recording import Recording, Signal
 from dctval.io.encode import (
     encode_recording,
     frame_times,
@@ -22,7 +23,6 @@ from dctval.io.encode import (
 )
 from dctval.io.frames import FrameTable
 from dctval.io.writers import WRITERS, asc_date
-from dctval.recording import Recording, Signal
 
 RIG_DBC = """\
 VERSION ""
@@ -340,13 +340,13 @@ def test_unknown_suffix_is_an_input_error(frames, tmp_path):
 
 def test_bundled_rig_dbc_round_trip(tmp_path):
     """Every quantity the bundled map names survives encode → BLF → load_recording."""
-    from dctval.cli._common import default_channel_map, default_dbc
+    from dctval.core.resources import default_channel_map, default_dbc
 
     if not default_dbc().is_file() or not default_channel_map().is_file():
         pytest.skip("bundled rig DBC not present")
     pytest.importorskip("dctval.io.readers")
     decode = pytest.importorskip("dctval.io.decode")
-    from dctval.channels import load_channel_map
+    from dctval.core.channels import load_channel_map
     from dctval.io.dbc import load_dbc
 
     dbc = load_dbc(default_dbc())
@@ -402,8 +402,8 @@ def test_mf4_start_is_the_logs_start_not_the_wall_clock(frames, tmp_path):
 
 def test_write_recording_log_uses_the_bundled_rig_dbc(tmp_path):
     """The path of ``dctval simulate -o sim.blf``: canonical SI quantities → rig BLF."""
-    from dctval.cli._common import default_channel_map, default_dbc
-    from dctval.io.writers import write_recording_log
+    from dctval.core.resources import default_channel_map, default_dbc
+    from dctval.io.encode import write_recording_log
 
     if not default_dbc().is_file() or not default_channel_map().is_file():
         pytest.skip("bundled rig DBC not present")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from can_fixtures import START, assert_matches_messages, make_messages, write_log
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 from dctval.io.readers import FRAME_READERS, read_frames, supported_suffixes
 
 

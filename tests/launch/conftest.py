@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dctval.recording import Recording, Signal
+from dctval.core.recording import Recording, Signal
 
 OVERALL = 16.8          # first gear × final drive [1]
 RADIUS = 0.312          # tyre radius [m]

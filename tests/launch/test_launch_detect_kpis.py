@@ -8,10 +8,10 @@ import pytest
 from conftest import clutch_torque, make_launch_recording, master_speed, slave_speed
 from scipy.integrate import quad
 
+from dctval.core.recording import Recording, Signal
 from dctval.launch.config import DEFAULT_CONFIG
 from dctval.launch.detect import detect_launches
 from dctval.launch.kpis import launch_kpis, launch_table
-from dctval.recording import Recording, Signal
 
 
 def test_two_launches_found_with_lockup(two_launches):

@@ -17,7 +17,7 @@ def uphill():
 
 
 def test_standstill_grade_inferred_from_the_simulated_accelerometer(uphill):
-    from dctval.validate.scenario_infer import infer_scenario
+    from dctval.app.scenario_infer import infer_scenario
 
     launches = detect_launches(uphill)
     assert launches and launches[0].lockup
@@ -28,7 +28,7 @@ def test_standstill_grade_inferred_from_the_simulated_accelerometer(uphill):
 
 
 def test_diagnosis_analyses_the_crank_torque_with_its_firing_order():
-    from dctval.spectral.diagnosis import diagnose
+    from dctval.app.diagnosis import diagnose
 
     rec = simulate("flat", duration=2.5)
     diag = diagnose(rec)
@@ -47,7 +47,7 @@ def test_diagnosis_analyses_the_crank_torque_with_its_firing_order():
 
 def _launch_log(dip: float):
     """Pedal at 1 s, speed up to 0.6 m/s, back to 0.05 m/s for ``dip`` s, lock-up at 4 s."""
-    from dctval.recording import Recording, Signal
+    from dctval.core.recording import Recording, Signal
 
     t = np.arange(0.0, 6.0, 1e-3)
     pedal = np.where(t >= 1.0, 0.4, 0.0)
@@ -73,8 +73,8 @@ def test_a_speed_dip_before_lockup_does_not_end_the_launch():
 
 def test_launch_kpis_do_not_see_the_gravity_offset():
     """A DC accelerometer's +g on z (and any constant) changes no launch KPI."""
+    from dctval.core.recording import Recording, Signal
     from dctval.launch.kpis import launch_kpis
-    from dctval.recording import Recording, Signal
 
     rec = simulate("flat", duration=2.5)
     offset = Recording([Signal(s.name, s.t, s.values - (9.80665 if s.name == "accel_z" else 0.0)
@@ -89,7 +89,7 @@ def test_launch_kpis_do_not_see_the_gravity_offset():
 
 def test_ramp_ahead_of_the_car_found_by_the_resistance_balance():
     """Standstill on the flat reads no grade; the balance after lock-up finds the 8 % ramp."""
-    from dctval.validate.scenario_infer import infer_scenario
+    from dctval.app.scenario_infer import infer_scenario
 
     rec = simulate("slope-8", duration=5.0)
     inferred = infer_scenario(rec, detect_launches(rec))

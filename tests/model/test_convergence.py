@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dctval.model.layout import C1, C2, F2, OM
-from dctval.model.params import load_params
+from dctval.model.params_toml import load_params
 from dctval.model.simulate import simulate_states
 
 

@@ -8,7 +8,7 @@ from scipy.integrate import quad
 
 from dctval.model.clutch import clutch_capacity, locked_torque
 from dctval.model.dmf import dmf_spring_energy, dmf_spring_torque
-from dctval.model.params import load_params
+from dctval.model.params_toml import load_params
 
 K = (172.0, 573.0, 20000.0, 0.436, 0.96)
 

@@ -12,7 +12,7 @@ from dctval.model.engine import (
     reciprocating_force,
     reciprocating_torque,
 )
-from dctval.model.params import load_params
+from dctval.model.params_toml import load_params
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import pytest
 
 from dctval.model.body import corner_forces, sensor_acceleration
 from dctval.model.mounts import mount_forces, mount_preloads
-from dctval.model.params import load_params
+from dctval.model.params_toml import load_params
 from dctval.model.wheel import deflection_rate, longitudinal_force
 
 

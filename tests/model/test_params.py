@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from dctval.errors import InputError
-from dctval.model.params import DEFAULT_PRESET, load_params
+from dctval.core.errors import InputError
+from dctval.model.params import DEFAULT_PRESET
+from dctval.model.params_toml import load_params
 
 
 def test_preset_loads_with_sources_and_sha():

@@ -12,7 +12,7 @@ import pytest
 from dctval.model.energy import energy_balance
 from dctval.model.layout import A_LOAD, A_TB, A_TRAC, WZ, Q
 from dctval.model.modal import modal_analysis
-from dctval.model.params import load_params
+from dctval.model.params_toml import load_params
 from dctval.model.resistance import GRAVITY
 from dctval.model.road import make_road
 from dctval.model.simulate import simulate, simulate_states

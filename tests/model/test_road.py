@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 from dctval.model.road import (
     N_MAX,
     N_MIN,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dctval.cli import main
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 from dctval.model.road import ROAD_CLASSES
 from dctval.model.scenarios import (
     SCENARIOS,

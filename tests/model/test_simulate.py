@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dctval.channels import QUANTITIES
-from dctval.errors import InputError
+from dctval.core.channels import QUANTITIES
+from dctval.core.errors import InputError
 from dctval.model.control import ReplayInputs, replay_inputs_from_recording
-from dctval.model.params import load_params
+from dctval.model.params_toml import load_params
 from dctval.model.simulate import simulate
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 from dctval.model.surfaces import (
     BURCKHARDT_SETS,
     SURFACES,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 from dctval.model.road import make_road
 from dctval.model.surfaces import SURFACES
 from dctval.model.tire import (

@@ -11,8 +11,8 @@ START = 1718184600.0
 def write_model_launch_log(path: Path, duration: float = 2.5, scenario: str = "flat",
                            seed: int = 3) -> Path:
     """Simulate ``duration`` s of the bundled preset and write it as a log at ``path``."""
-    from dctval.channels import load_channel_map
-    from dctval.cli._common import default_channel_map, default_dbc
+    from dctval.core.channels import load_channel_map
+    from dctval.core.resources import default_channel_map, default_dbc
     from dctval.io.dbc import load_dbc
     from dctval.io.encode import encode_recording, write_log
     from dctval.model.simulate import simulate

@@ -16,10 +16,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "validate"))
 from junit_schema import JUnitError, validate_junit  # noqa: E402
 from validate_synthetic import KPI_MEASURED, KPI_SIMULATED, synthetic_aligned  # noqa: E402
 
+from dctval.app.compare import CompareResult, LaunchComparison  # noqa: E402
 from dctval.report import OUTPUTS, write_outputs  # noqa: E402
 from dctval.report.json_report import jsonable  # noqa: E402
 from dctval.report.junit import FailedLog, junit_tree  # noqa: E402
-from dctval.validate.compare import CompareResult, LaunchComparison  # noqa: E402
 from dctval.validate.score import score_launch  # noqa: E402
 from dctval.validate.tolerances import default_tolerances  # noqa: E402
 

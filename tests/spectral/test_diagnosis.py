@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
+from dctval.app.diagnosis import diagnose
+from dctval.core.recording import Recording, RecordingMetadata, Signal
 from dctval.launch.detect import Launch
-from dctval.recording import Recording, RecordingMetadata, Signal
 from dctval.spectral.attribution import mount_band_from_modes
-from dctval.spectral.diagnosis import diagnose
 from dctval.spectral.orders import shaft_angle
 
 FS = 1000.0
@@ -29,7 +29,7 @@ def chirp_recording(seed=7, accel_rate=FS):
 
 
 def _map():
-    from dctval.channels import ChannelMap
+    from dctval.core.channels import ChannelMap
     return ChannelMap({"accel_x": "ACC.LongAccel", "engine_speed": "engine_speed"})
 
 

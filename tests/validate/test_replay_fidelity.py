@@ -13,8 +13,8 @@ import pytest
 
 @pytest.fixture(scope="module")
 def logged_launch(tmp_path_factory):
-    from dctval.channels import load_channel_map
-    from dctval.cli._common import default_channel_map, default_dbc
+    from dctval.core.channels import load_channel_map
+    from dctval.core.resources import default_channel_map, default_dbc
     from dctval.io.dbc import load_dbc
     from dctval.io.decode import load_recording
     from dctval.io.encode import encode_recording, write_log
@@ -33,10 +33,10 @@ def logged_launch(tmp_path_factory):
 
 
 def _compare(rec):
+    from dctval.app.compare import compare_launch
     from dctval.launch.detect import detect_launches
-    from dctval.model.params import load_params
+    from dctval.model.params_toml import load_params
     from dctval.model.scenarios import resolve_scenario
-    from dctval.validate.compare import compare_launch
     from dctval.validate.tolerances import load_tolerances
 
     launches = detect_launches(rec)

@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 from scipy import signal as sps
 
-from dctval.recording import Recording, Signal
-from dctval.validate.scenario_infer import (
+from dctval.app.scenario_infer import (
     CLASS_GQ0,
     QuarterCar,
     body_accel_response,
@@ -18,6 +17,7 @@ from dctval.validate.scenario_infer import (
     infer_scenario,
     road_class_thresholds,
 )
+from dctval.core.recording import Recording, Signal
 
 G0 = 9.80665
 RATE = 500.0

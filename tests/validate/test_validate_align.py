@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dctval.recording import Recording, Signal
+from dctval.core.recording import Recording, Signal
 from dctval.validate.align import align_launch, time_base
 
 T_ON_LOG = 1718184600.0 + 12.0  # onset in the log's POSIX clock [s]

@@ -150,7 +150,7 @@ def test_order2_frequency_is_reported_but_not_judged(aligned):
 
 
 def test_a_tolerance_file_naming_the_retired_order2_frequency_says_so(tmp_path):
-    from dctval.errors import InputError
+    from dctval.core.errors import InputError
     from dctval.validate.tolerances import load_tolerances
 
     path = tmp_path / "tol.toml"

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 from dctval.validate.tolerances import Tolerance, default_tolerances, load_tolerances
 
 

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dctval.errors import InputError
-from dctval.tomlfile import read_toml
+from dctval.core.errors import InputError
+from dctval.core.tomlfile import read_toml
 
 #: Every canonical quantity and its SI unit.
 QUANTITIES: dict[str, str] = {

@@ -19,7 +19,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 
 #: Log suffixes a folder argument is searched for.
 LOG_SUFFIXES = (".blf", ".asc", ".mf4", ".trc", ".log", ".csv", ".db", ".asc.gz", ".log.gz",
@@ -106,13 +106,13 @@ def run_one(log: str, out_dir: str, options: dict[str, Any]) -> Any:
     Runs in a worker process; the aligned arrays are dropped from the returned result to keep
     the transfer small (everything the merged outputs need stays).
     """
+    from dctval.app.compare import compare_log
     from dctval.report.junit import FailedLog
-    from dctval.validate.compare import compare_log
 
     try:
         result = compare_log(log, out_dir=out_dir, progress=False, **options)
     except Exception as exc:  # noqa: BLE001 - one bad log must not end the batch
-        from dctval.errors import DctvalError
+        from dctval.core.errors import DctvalError
 
         text = str(exc) if isinstance(exc, (DctvalError, OSError)) else (
             f"internal error {type(exc).__name__}: {exc}")
@@ -140,12 +140,12 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
     scheduler
         Address of a Dask distributed scheduler (``tcp://host:8786``) to run on instead.
     options
-        Keyword arguments for :func:`~dctval.validate.compare.compare_log` (dbc,
+        Keyword arguments for :func:`~dctval.app.compare.compare_log` (dbc,
         channel_map, scenario, params, tolerances, command …).
     progress
         Progress bar on a terminal.
     """
-    from dctval.progress import Progress
+    from dctval.core.progress import Progress
     from dctval.report.index import write_index
     from dctval.report.junit import write_junit
     from dctval.report.markdown import campaign_markdown

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from dctval.spectral.diagnosis import Diagnosis, SignalSpectrum
+    from dctval.validate.diagnosis_results import Diagnosis, SignalSpectrum
 
 
 def _pyplot():
@@ -27,7 +27,7 @@ def _pyplot():
 
 def plot_spectrum(spectrum: SignalSpectrum, path: str | PathLike[str], title: str = "",
                   fmax: float | None = None) -> Path:
-    """PNG of one :class:`~dctval.spectral.diagnosis.SignalSpectrum` with its peaks labelled.
+    """PNG of one :class:`~dctval.validate.diagnosis_results.SignalSpectrum`, peaks labelled.
 
     Parameters
     ----------

@@ -21,12 +21,11 @@ import math
 import os
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
 from typing import Any
 
-from dctval.errors import InputError
-from dctval.progress import Progress
-from dctval.recording import Recording
+from dctval.core.errors import InputError
+from dctval.core.progress import Progress
+from dctval.validate.study_results import StudyResult, StudyRun
 
 #: Named studies: name → (title, scenario names in study order).
 STUDIES: dict[str, tuple[str, tuple[str, ...]]] = {
@@ -37,91 +36,6 @@ STUDIES: dict[str, tuple[str, tuple[str, ...]]] = {
     "slope": ("Road slope: 0, 3, 8, 15 % (paper Fig. 12)",
               ("slope-0", "slope-3", "slope-8", "slope-15")),
 }
-
-#: The KPIs of the study table: key → (label, unit).
-TABLE_KPIS: dict[str, tuple[str, str]] = {
-    "starting_time": ("starting time", "s"),
-    "slip_work": ("clutch slip work", "J"),
-    "max_slip_power": ("peak slip power", "W"),
-    "max_jerk_x": ("peak longitudinal jerk", "m/s³"),
-    "max_jerk_z": ("peak vertical jerk", "m/s³"),
-    "max_jerk_z_end": ("max vertical jerk upon completion of starting", "m/s³"),
-    "speed_at_lockup": ("speed at lock-up", "m/s"),
-}
-
-
-@dataclass
-class StudyRun:
-    """One scenario of a study.
-
-    Attributes
-    ----------
-    name
-        The scenario name as given (``"road-B"``).
-    scenario
-        The resolved scenario's fields.
-    kpis
-        :func:`~dctval.launch.kpis.launch_kpis` of its first launch (SI), empty when no
-        launch was detected.
-    recording
-        The simulated recording.
-    note
-        Why ``kpis`` is empty, if it is.
-    """
-
-    name: str
-    scenario: dict[str, Any]
-    kpis: dict[str, Any]
-    recording: Recording
-    note: str = ""
-
-
-@dataclass
-class StudyResult:
-    """A finished study.
-
-    Attributes
-    ----------
-    study
-        Name of the study, or ``"custom"`` for a given scenario list.
-    title
-        One line for the report.
-    duration
-        Simulated time of each run [s].
-    runs
-        One per scenario, in study order.
-    params_source
-        Where the vehicle parameters came from.
-    """
-
-    study: str
-    title: str
-    duration: float
-    runs: list[StudyRun] = field(default_factory=list)
-    params_source: str = "bundled preset"
-
-    def to_dict(self) -> dict[str, Any]:
-        """``study.json``: ``scenarios`` in study order, each ``name`` plus its KPIs."""
-        return {
-            "study": self.study,
-            "title": self.title,
-            "duration": self.duration,
-            "params": self.params_source,
-            "scenarios": [
-                {"name": run.name, "scenario": run.scenario, "note": run.note,
-                 **{k: _json_value(v) for k, v in run.kpis.items()}}
-                for run in self.runs
-            ],
-        }
-
-
-def _json_value(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if hasattr(value, "item"):
-        return _json_value(value.item())
-    return value
-
 
 def study_scenarios(study: str | None, scenarios: Sequence[str] | None = None
                     ) -> tuple[str, str, list[str]]:

@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dctval.channels import QUANTITIES, ChannelMap, to_si
-from dctval.errors import DctvalError, InputError
+from dctval.core.channels import QUANTITIES, ChannelMap, to_si
+from dctval.core.errors import DctvalError, InputError
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -161,7 +161,7 @@ class Recording:
     provenance
         Steps already applied, oldest first.
     channel_map
-        Which signal is which canonical quantity (see :mod:`dctval.channels`).
+        Which signal is which canonical quantity (see :mod:`dctval.core.channels`).
     """
 
     def __init__(

@@ -55,7 +55,7 @@ from typing import Any
 
 import numpy as np
 
-from dctval.recording import Recording
+from dctval.core.recording import Recording
 
 G0 = 9.80665  # standard gravity [m/s²]
 N0 = 0.1  # ISO 8608 reference spatial frequency [1/m]
@@ -290,7 +290,7 @@ def infer_scenario(rec: Recording, launches: list, *, rate: float = 200.0,
     if abs(grade) < 0.005:
         grade = 0.0
         if params is None:
-            from dctval.model.params import load_params
+            from dctval.model.params_toml import load_params
 
             params = load_params()
         balance = grade_from_balance(rec, launch, params)

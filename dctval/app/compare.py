@@ -2,7 +2,7 @@
 score model against test, and write the reports.
 
 Steps (issue 5): decode → detect launches → scenario (``--scenario`` name or file, else a
-sidecar ``LOG.scenario.toml``, else inferred, see :mod:`dctval.validate.scenario_infer`) →
+sidecar ``LOG.scenario.toml``, else inferred, see :mod:`dctval.app.scenario_infer`) →
 simulate each launch in replay mode driven by the log's own pedal / engine torque / clutch
 torque → align on the onset and resample onto one base (:mod:`dctval.validate.align`) →
 score (:mod:`dctval.validate.score`) → write HTML, ``report.json``, ``junit.xml`` and
@@ -22,8 +22,8 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from dctval.errors import DctvalError, InputError
-from dctval.recording import Recording
+from dctval.core.errors import DctvalError, InputError
+from dctval.core.recording import Recording
 from dctval.validate.align import align_launch
 from dctval.validate.results import CompareResult, LaunchComparison
 from dctval.validate.score import score_launch
@@ -83,7 +83,7 @@ def choose_scenario(rec: Recording, launches: list, log_path: Path,
         side = sidecar_path(log_path)
         if side is not None:
             return _named(load_scenario(side), side), f"sidecar {side.name}", []
-    from dctval.validate.scenario_infer import infer_scenario
+    from dctval.app.scenario_infer import infer_scenario
 
     inferred = infer_scenario(rec, launches, params=params)
     base = resolve_scenario(inferred.names, seed=seed)
@@ -118,7 +118,7 @@ def _named(scenario: Any, path: Path) -> Any:
 
 
 def _params(params: Any) -> tuple[Any, str]:
-    from dctval.model.params import load_params
+    from dctval.model.params_toml import load_params
 
     if params is None:
         return load_params(None), "bundled preset compact_dct.toml"
@@ -246,10 +246,10 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
         Progress bar on a terminal.
     """
     from dctval import __version__
+    from dctval.core.progress import Progress
     from dctval.io.data_warnings import data_warnings
     from dctval.io.decode import load_recording
     from dctval.launch.detect import detect_launches
-    from dctval.progress import Progress
     from dctval.validate.tolerances import load_tolerances
 
     log_path = Path(log_path)
@@ -330,7 +330,7 @@ def _dbc_list(dbc: Any) -> list[Path] | None:
 def _used_dbcs(dbc_paths: list[Path] | None) -> list[Path]:
     if dbc_paths:
         return dbc_paths
-    from dctval.cli._common import default_dbc
+    from dctval.core.resources import default_dbc
 
     return [default_dbc()]
 
@@ -338,6 +338,6 @@ def _used_dbcs(dbc_paths: list[Path] | None) -> list[Path]:
 def _default_map(dbc_paths: list[Path] | None) -> str | None:
     if dbc_paths:
         return None
-    from dctval.cli._common import default_channel_map
+    from dctval.core.resources import default_channel_map
 
     return str(default_channel_map())

@@ -1,6 +1,6 @@
 """Reading the TOML files users hand to dctval (maps, parameters, scenarios, tolerances).
 
-One place turns a missing file or a syntax error into an :class:`~dctval.errors.InputError`
+One place turns a missing file or a syntax error into an :class:`~dctval.core.errors.InputError`
 naming the file and the line, so every TOML input fails the same clear way.
 """
 
@@ -12,7 +12,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from dctval.errors import InputError
+from dctval.core.errors import InputError
 
 _LINE = re.compile(r"\(at line (\d+), column (\d+)\)")
 

@@ -1,4 +1,4 @@
-"""HTML and JSON output of a parameter study (:mod:`dctval.study`).
+"""HTML and JSON output of a parameter study (:mod:`dctval.app.study`).
 
 The HTML is self-contained: figures are inline SVG, styles inline, no scripts or external
 resources, so it opens anywhere without Python or a network. The template is the file
@@ -15,9 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from dctval.spectral import amplitude_spectrum  # Hann: a tone of amplitude A reads A
-from dctval.study import TABLE_KPIS, StudyResult
-
-_TEMPLATES = Path(__file__).resolve().parent / "report" / "templates"
+from dctval.validate.study_results import TABLE_KPIS, StudyResult
 
 #: Time histories of the report: (title, y label, [(quantity, line style)]).
 HISTORIES = [
@@ -120,8 +118,9 @@ def render_study_html(result: StudyResult) -> str:
     from jinja2 import Environment, FileSystemLoader, select_autoescape
 
     from dctval import __version__
+    from dctval.core.resources import template_dir
 
-    env = Environment(loader=FileSystemLoader(_TEMPLATES),
+    env = Environment(loader=FileSystemLoader(template_dir()),
                       autoescape=select_autoescape(["html", "j2"]))
     template = env.get_template("study.html.j2")
     rows = [{"name": run.name, "note": run.note,
