@@ -55,16 +55,17 @@ from typing import Any
 
 import numpy as np
 
+from dctval.core.constants import STANDARD_GRAVITY
 from dctval.core.recording import Recording
+from dctval.model.road import N0, ROAD_CLASSES
 
-G0 = 9.80665  # standard gravity [m/s²]
-N0 = 0.1  # ISO 8608 reference spatial frequency [1/m]
+G0 = STANDARD_GRAVITY  # [m/s²]
 N_RANGE = (0.011, 2.83)  # ISO 8608 validity of the PSD [1/m]
 ACCEL_BAND = (0.5, 10.0)  # band of accel_z used for the road estimate [Hz]
 
-#: Class geometric means Gq(n0) [m³] (ISO 8608 / GB 7031), as in dctval.model.road.
-CLASS_GQ0 = {"A": 16e-6, "B": 64e-6, "C": 256e-6, "D": 1024e-6, "E": 4096e-6,
-             "F": 16384e-6, "G": 65536e-6, "H": 262144e-6}
+#: Class geometric means Gq(n0) [m³] (ISO 8608 / GB 7031): the model's classes, less the
+#: smooth "I".
+CLASS_GQ0 = {c: gq0 for c, gq0 in ROAD_CLASSES.items() if gq0 > 0}
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dctval.core.constants import STANDARD_GRAVITY
 from dctval.core.errors import InputError
 from dctval.core.tomlfile import read_toml
 
@@ -45,7 +46,7 @@ QUANTITIES: dict[str, str] = {
     "gear": "1",
 }
 
-_G0 = 9.80665  # standard gravity [m/s²]
+_G0 = STANDARD_GRAVITY  # [m/s²]
 
 #: Unit strings as written in DBCs → (SI unit, factor, offset): si = factor * value + offset.
 UNIT_CONVERSIONS: dict[str, tuple[str, float, float]] = {

@@ -24,8 +24,10 @@ import math
 
 from numba import njit
 
+from dctval.core.constants import STANDARD_GRAVITY
+
 #: Standard gravity [m/s²].
-GRAVITY = 9.80665
+GRAVITY = STANDARD_GRAVITY
 #: Density of air at 20 °C, 1013 hPa [kg/m³].
 AIR_DENSITY = 1.204
 

@@ -104,8 +104,11 @@ def test_rig_dbc_resolutions(rig):
     assert sig["ACC_X"].scale == 0.0005 and sig["ACC_X"].unit == "g" and sig["ACC_X"].is_signed
     assert sig["ESP_WheelSpeed_FL"].scale == 0.01 and sig["ESP_WheelSpeed_FL"].unit == "km/h"
     assert sig["TCU_GearActual"].choices[1] == "first"
-    # a ±16 g range fits the signed 16-bit raw range at 0.5 mg/bit
-    assert 16 / 0.0005 <= 2**15
+    # a ±16 g range at 0.5 mg/bit: the signal's declared range fits its signed 16-bit raw range
+    acc = sig["ACC_X"]
+    assert acc.length == 16
+    assert -(2**15) * acc.scale <= acc.minimum and acc.maximum <= (2**15 - 1) * acc.scale
+    assert acc.maximum >= 15.9
 
 
 def test_rig_map_covers_every_quantity_with_convertible_units(rig):

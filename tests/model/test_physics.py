@@ -82,9 +82,8 @@ def test_static_equilibrium_on_a_slope():
     assert front + rear == pytest.approx(m * g * np.cos(alpha), rel=2e-3)
     assert front == pytest.approx(n_front, rel=0.01)
     assert rear == pytest.approx(n_rear, rel=0.015)
-    # holding torque: the brakes hold m g sin α at the loaded radius; at the clutch that is
-    # m g sin α r / (i_1 i_fd1)
-    # each tyre carries the grade force in proportion to its load, at its loaded radius
+    # holding torque: the brakes hold m g sin α at the loaded radius; each tyre carries the
+    # grade force in proportion to its load, at its loaded radius
     loads = aux[0, A_LOAD:A_LOAD + 4]
     radii = (y[0, Q + WZ:Q + WZ + 4] + data.reference[:, 1]
              - road.height(data.reference[:, 0])) * np.cos(alpha)
@@ -93,8 +92,6 @@ def test_static_equilibrium_on_a_slope():
                                np.sin(alpha) * m * g / loads.sum(), rtol=0.02)
     holding = -aux[0, A_TB:A_TB + 4].sum()
     assert holding == pytest.approx(m * g * np.sin(alpha) * r_loaded, rel=0.01)
-    ratio = p.gears.first.ratio * p.gears.final1.ratio
-    assert holding / ratio == pytest.approx(m * g * np.sin(alpha) * r_loaded / ratio, rel=0.01)
 
 
 def test_powertrain_mount_mode_between_8_and_14_hz():
