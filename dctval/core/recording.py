@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dctval.core.channels import QUANTITIES, ChannelMap, to_si
-from dctval.core.errors import DctvalError, InputError
+from dctval.core.channels import QUANTITIES, ChannelMap, parse_bus, quantity_values, to_si
+from dctval.core.errors import DctvalError
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -103,16 +103,16 @@ class Signal:
         return np.array([self.choices.get(int(v), str(v)) for v in self.values], dtype=object)
 
     def to_si(self, quantity: str | None = None) -> Signal:
-        """This signal converted to SI, renamed to ``quantity`` when given."""
-        values, unit = to_si(self.values, self.unit, self.name)
+        """This signal converted to SI, renamed to ``quantity`` when given.
+
+        A unit string that is no unit (``flag``, ``-``, a value table) keeps the values and the
+        text; with ``quantity`` the unit must give the quantity's dimension
+        (:class:`InputError` otherwise).
+        """
         if quantity is not None:
-            expected = QUANTITIES[quantity]
-            if unit != expected:
-                raise InputError(
-                    None,
-                    f"signal {self.name!r} has unit {self.unit!r} ({unit}) but quantity "
-                    f"{quantity!r} needs {expected}",
-                )
+            values, unit = quantity_values(self.values, self.unit, quantity, what=self.name)
+        else:
+            values, unit = to_si(self.values, self.unit, self.name)
         return replace(self, name=quantity or self.name, values=values, unit=unit)
 
     def interp(self, t: np.ndarray) -> np.ndarray:
@@ -223,16 +223,34 @@ class Recording:
 
     # -- quantities -----------------------------------------------------------------------
     def quantity_source(self, quantity: str) -> str | None:
-        """Name of the signal that provides ``quantity``, or ``None``."""
+        """Name of the signal that provides ``quantity``, or ``None``.
+
+        A map entry with a ``channel`` picks the signal decoded from that channel (named as the
+        log names it, see :func:`dctval.core.channels.parse_bus`).
+        """
         if quantity not in QUANTITIES and quantity in self._signals:
             return quantity
-        mapped = self.channel_map.channels.get(quantity)
-        if mapped is not None:
+        entry = self.channel_map.entries.get(quantity)
+        if entry is not None:
+            if entry.channel is not None:
+                return self._on_channel(quantity, entry.signal, entry.channel)
             try:
-                return self._resolve(mapped)
+                return self._resolve(entry.signal)
             except KeyError:
                 return None
         return quantity if quantity in self._signals else None
+
+    def _on_channel(self, quantity: str, signal: str, channel: str) -> str | None:
+        fmt = self.metadata.extra.get("format")
+        number = parse_bus(channel, fmt, what=f"channel of {quantity}",
+                           path=self.channel_map.source,
+                           position=self.channel_map.where(quantity)[1])
+        for name, sig in self._signals.items():
+            base = name.split("@", 1)[0]
+            if (base == signal or base.rsplit(".", 1)[-1] == signal) and (
+                    sig.source is not None and sig.source.channel == number):
+                return name
+        return None
 
     def has_quantity(self, quantity: str) -> bool:
         """Whether :meth:`quantity` can provide ``quantity``."""
@@ -247,12 +265,18 @@ class Recording:
         name = self.quantity_source(quantity)
         if name is None:
             mapped = self.channel_map.channels.get(quantity)
+            entry = self.channel_map.entries.get(quantity)
+            if mapped and entry is not None and entry.channel is not None:
+                mapped = f"{mapped} on channel {entry.channel}"
             why = (f"mapped to {mapped!r}, which is not in the recording" if mapped
                    else "not in the channel map")
             raise DctvalError(f"quantity {quantity!r} is {why}")
         signal = self._signals[name]
         if quantity in QUANTITIES:
-            return signal.to_si(quantity)
+            values, unit = quantity_values(
+                signal.values, signal.unit, quantity, self.channel_map.entries.get(quantity),
+                what=name, where=self.channel_map.where(quantity))
+            return replace(signal, name=quantity, values=values, unit=unit)
         return signal.to_si()
 
     # -- export ---------------------------------------------------------------------------
