@@ -295,7 +295,12 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     result.scenario_notes = list(notes)
     timings["scenario"] = time.perf_counter() - tic
     if not launches:
-        result.notes.append("no launch detected in the log: nothing to compare")
+        from dctval.io.data_warnings import missing_quantities
+
+        missing = missing_quantities(rec)
+        why = (f" (mapped quantities with no samples: {', '.join(missing)})" if missing
+               else "" if rec.channel_map.entries else " (no channel map: no quantities)")
+        result.notes.append(f"no launch detected in the log{why}: nothing to compare")
     timings["simulate"] = 0.0
     timings["score"] = 0.0
     with Progress(len(launches), "compare", enabled=progress) as bar:

@@ -17,8 +17,8 @@ from pathlib import Path
 
 from dctval.cli._common import add_dbc_arguments
 
-#: Output suffixes and the Recording method that writes them.
-OUTPUT_WRITERS = {".csv": "to_csv", ".parquet": "to_parquet", ".mf4": "to_mf4"}
+#: Output suffixes (written by :func:`dctval.io.writers.write_recording`).
+OUTPUT_SUFFIXES = (".csv", ".parquet", ".mf4")
 
 #: How many unknown ids, reader problems and DLC-mismatched messages the summary lists.
 TOP_UNKNOWN = 5
@@ -36,11 +36,13 @@ def add_parser(subparsers) -> None:
     add_dbc_arguments(parser)
     parser.add_argument("-o", "--output", type=Path, metavar="OUT",
                         help="write the decoded signals in SI units: .csv, .parquet or .mf4")
-    parser.add_argument("--channel", type=int, metavar="N",
-                        help="decode only CAN channel N (a DBC bound to one bus)")
-    parser.add_argument("--bus-dbc", nargs=2, action="append", metavar=("CHANNEL", "DBC"),
-                        help="decode CAN channel CHANNEL with DBC only (repeatable: one DBC per "
-                        "bus, e.g. --bus-dbc 0 rig.dbc --bus-dbc 1 vehicle.dbc; instead of "
+    parser.add_argument("--channel", metavar="CH",
+                        help="decode only CAN channel CH (a DBC bound to one bus), named as the "
+                        "log names it: CAN1 or 1 for a Vector log's first channel, can0 for "
+                        "candump, bus 0 for SavvyCAN")
+    parser.add_argument("--bus-dbc", nargs=2, action="append", metavar=("CH", "DBC"),
+                        help="decode CAN channel CH with DBC only (repeatable: one DBC per "
+                        "bus, e.g. --bus-dbc CAN1 rig.dbc --bus-dbc CAN2 vehicle.dbc; instead of "
                         "--dbc/--channel)")
     parser.add_argument("--fail-on-warning", action="store_true",
                         help="exit with code 1 when the summary has a WARNING (data lost or "
@@ -54,6 +56,7 @@ def _fmt_count(n: int) -> str:
 
 def summary_lines(rec) -> list[str]:
     """The human-readable summary of a decoded Recording, one string per line."""
+    from dctval.core.channels import bus_label
     from dctval.io.data_warnings import data_warnings
 
     md = rec.metadata
@@ -61,9 +64,16 @@ def summary_lines(rec) -> list[str]:
     extra = md.extra
     lines = [f"log:      {md.source_file}  ({extra.get('format') or '?'})"]
     for entry in extra.get("dbc", []):
-        bus = f"  (channel {entry['channel']})" if entry.get("channel") is not None else ""
+        bus = (f"  (channel {bus_label(entry['channel'], extra.get('format'))})"
+               if entry.get("channel") is not None else "")
         lines.append(f"dbc:      {entry['path']}{bus}")
     lines.extend(f"WARNING   {w}" for w in data_warnings(rec))
+    per_channel = extra.get("channels") or {}
+    if any(ch >= 0 for ch in per_channel):
+        fmt = extra.get("format")
+        lines.append("channels: " + ", ".join(
+            f"{bus_label(ch, fmt)} ({_fmt_count(n)} frames)"
+            for ch, n in sorted(per_channel.items())))
     lines.append(f"frames:   {_fmt_count(c.get('frames_read', 0))} read, "
                  f"{_fmt_count(c.get('frames_decoded', 0))} decoded")
     lines.append(f"errors:   {c.get('error_frames', 0)} error frames, "
@@ -80,8 +90,11 @@ def summary_lines(rec) -> list[str]:
                  f"{c.get('truncated_signals', 0)} signal values did not fit, "
                  f"{c.get('long_frames', 0)} frames longer")
     if c.get("other_channel"):
+        decoded = extra.get("channel")
+        what = ("decoding channel " + bus_label(decoded, extra.get("format"))
+                if decoded is not None else "no DBC for them")
         lines.append(f"channel:  {c['other_channel']} frames on other channels skipped "
-                     f"(decoding channel {extra.get('channel')})")
+                     f"({what})")
     if c.get("unknown_mux"):
         lines.append(f"mux:      {c['unknown_mux']} frames with a multiplexer value the DBC "
                      "does not define")
@@ -127,21 +140,18 @@ def signal_table(rec) -> list[str]:
 
 
 def _bus_dbcs(args: argparse.Namespace):
-    """``--bus-dbc`` pairs → (channel → merged database, channel map)."""
+    """``--bus-dbc`` pairs → (channel name → merged database, channel map)."""
+    from dctval.core.channels import parse_bus
     from dctval.core.errors import InputError
     from dctval.io.decode import load_dbc, resolve_dbc_and_map
 
     if args.dbc or args.channel is not None:
         raise InputError(None, "--bus-dbc binds each DBC to its channel: do not combine it "
                          "with --dbc or --channel")
-    buses: dict[int, list[Path]] = {}
+    buses: dict[str, list[Path]] = {}
     for channel, path in args.bus_dbc:
-        try:
-            number = int(channel)
-        except ValueError:
-            raise InputError(None, f"--bus-dbc {channel} {path}: the channel must be a "
-                             "number") from None
-        buses.setdefault(number, []).append(Path(path))
+        parse_bus(channel, None, what=f"--bus-dbc {channel} {path}: channel")  # syntax only
+        buses.setdefault(channel.strip(), []).append(Path(path))
     every = [p for paths in buses.values() for p in paths]
     _, channel_map = resolve_dbc_and_map(every, args.map)
     return {ch: load_dbc(paths) for ch, paths in buses.items()}, channel_map
@@ -149,15 +159,17 @@ def _bus_dbcs(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     """Decode ``args.log`` and print the summary; write ``args.output`` if given."""
-    from dctval.core.errors import InputError
+    from dctval.core.channels import parse_bus
     from dctval.io.data_warnings import data_warnings
     from dctval.io.decode import decode, load_dbc, resolve_dbc_and_map
     from dctval.io.readers import read_frames
+    from dctval.io.writers import check_export_path, write_recording
 
     out = args.output
-    if out is not None and out.suffix.lower() not in OUTPUT_WRITERS:
-        raise InputError(out, f"unsupported output suffix {out.suffix!r}; supported: "
-                         + ", ".join(OUTPUT_WRITERS))
+    if out is not None:
+        check_export_path(out)          # a bad -o fails before any work
+    if args.channel is not None:
+        parse_bus(args.channel, None, what="--channel")          # syntax, before any work
     if args.bus_dbc:
         dbc, channel_map = _bus_dbcs(args)
     else:
@@ -167,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
     rec = decode(frames, dbc, channel_map=channel_map, channel=args.channel)
     print("\n".join(summary_lines(rec)))
     if out is not None:
-        getattr(rec, OUTPUT_WRITERS[out.suffix.lower()])(out)
+        write_recording(rec, out)
         print(f"wrote {out}")
     if args.fail_on_warning and data_warnings(rec):
         return 1

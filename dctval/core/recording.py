@@ -324,9 +324,13 @@ class Recording:
         return {s.name: f"{s.name} [{(s.to_si().unit if si else s.unit) or '1'}]" for s in self}
 
     def to_csv(self, path: str | PathLike[str], rate: float | None = None, si: bool = True) -> None:
-        """Write a CSV with a ``time [s]`` column and one ``name [unit]`` column per signal."""
+        """Write a CSV with a ``time [s]`` column and one ``name [unit]`` column per signal.
+
+        Floats are written so that they read back to the same float64 (absolute epoch times
+        included); :func:`dctval.io.writers.write_recording` writes relative times instead.
+        """
         frame = self.to_dataframe(rate=rate, si=si).rename(columns=self._columns(si))
-        frame.to_csv(path, float_format="%.9g")
+        frame.to_csv(path)
 
     def to_parquet(self, path: str | PathLike[str], rate: float | None = None,
                    si: bool = True) -> None:

@@ -46,6 +46,13 @@ READER_WARNINGS = {
 #: Above this share of unknown-id data frames the DBC is probably not the bus's DBC.
 UNKNOWN_SHARE_WARNING = 0.5
 
+#: Above this share of a signal's samples outside the DBC's [minimum, maximum] the DBC is
+#: probably not the one of this bus (ids that collide by chance decode to nonsense).
+OUT_OF_RANGE_WARNING = 0.05
+
+#: How many signals or quantities one warning line names.
+TOP_NAMES = 6
+
 
 def _line_numbers(problems: list, limit: int = 8) -> str:
     lines = [pos.split()[1] for pos, message in problems
@@ -98,4 +105,79 @@ def data_warnings(rec: Recording) -> list[str]:
                    f"({lengths})")
     if len(mismatched) > TOP_DLC:
         out.append(f"{path}: … {len(mismatched) - TOP_DLC} more messages with DLC mismatches")
+    out.extend(out_of_range_warnings(rec))
+    out.extend(quantity_warnings(rec))
     return out
+
+
+def _names(items: list[str]) -> str:
+    more = f", … {len(items) - TOP_NAMES} more" if len(items) > TOP_NAMES else ""
+    return ", ".join(items[:TOP_NAMES]) + more
+
+
+def out_of_range_warnings(rec: Recording) -> list[str]:
+    """One line naming the signals with more than :data:`OUT_OF_RANGE_WARNING` of their samples
+    outside the DBC's [minimum, maximum] (worst first)."""
+    import numpy as np
+
+    bad = []
+    for sig in rec:
+        mask = sig.out_of_range
+        if mask is None or not len(sig):
+            continue
+        share = float(np.count_nonzero(mask)) / len(sig)
+        if share > OUT_OF_RANGE_WARNING:
+            bad.append((share, sig.name))
+    if not bad:
+        return []
+    bad.sort(key=lambda x: (-x[0], x[1]))
+    path = rec.metadata.source_file or "<frames>"
+    return [f"{path}: {len(bad)} signal(s) with more than {OUT_OF_RANGE_WARNING:.0%} of their "
+            "samples outside the DBC's [min, max]: "
+            + _names([f"{name} ({share:.0%})" for share, name in bad])
+            + ": is it the DBC of this bus?"]
+
+
+def quantity_warnings(rec: Recording) -> list[str]:
+    """Lines for the channel map's quantities that the log cannot give.
+
+    One line names every mapped quantity with no samples (its signal was not decoded: the
+    message is not in the log, or not in the DBC); one line per quantity whose unit cannot
+    give the quantity's dimension (the map's file, line and key first). No map, no lines.
+    """
+    from dctval.core.errors import DctvalError
+
+    cmap = rec.channel_map
+    if not cmap.entries:
+        return []
+    path = rec.metadata.source_file or "<frames>"
+    missing, out = [], []
+    for quantity, entry in cmap.entries.items():
+        try:
+            source = rec.quantity_source(quantity)
+            if source is None or not len(rec[source]):
+                where = f" on channel {entry.channel}" if entry.channel is not None else ""
+                missing.append(f"{quantity} ({entry.signal}{where})")
+                continue
+            rec.quantity(quantity)
+        except DctvalError as exc:
+            out.append(f"{exc}")
+    if missing:
+        out.insert(0, f"{path}: {len(missing)} of {len(cmap.entries)} mapped quantities have no "
+                   "samples: " + ", ".join(missing) + " (is it the DBC and map of this log?)")
+    return out
+
+
+def missing_quantities(rec: Recording) -> list[str]:
+    """The mapped quantities of ``rec`` that have no samples (in map order)."""
+    from dctval.core.errors import DctvalError
+
+    missing = []
+    for quantity in rec.channel_map.entries:
+        try:
+            source = rec.quantity_source(quantity)
+        except DctvalError:
+            source = None
+        if source is None or not len(rec[source]):
+            missing.append(quantity)
+    return missing

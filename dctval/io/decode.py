@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from dctval.core.channels import ChannelMap, load_channel_map
+from dctval.core.channels import ChannelMap, bus_label, load_channel_map, parse_bus
 from dctval.core.errors import InputError
 from dctval.core.recording import Recording, RecordingMetadata, Signal, SignalSource
 from dctval.io.dbc import dbc_label, dbc_sources, file_sha256, load_dbc
@@ -93,7 +93,7 @@ def decode(frames: FrameTable,
            dbc: Database | str | PathLike[str] | Sequence[str | PathLike[str]]
            | Mapping[int, Database | str | PathLike[str]], *,
            channel_map: ChannelMap | None = None,
-           channel: int | None = None, progress: bool | None = None) -> Recording:
+           channel: int | str | None = None, progress: bool | None = None) -> Recording:
     """Decode every frame of ``frames`` with ``dbc`` into a :class:`Recording`.
 
     Parameters
@@ -103,13 +103,17 @@ def decode(frames: FrameTable,
     dbc
         A cantools database, e.g. from :func:`load_dbc` (or a path / list of paths); or a
         mapping channel → database (or path) that binds each DBC to its own bus, e.g.
-        ``{0: rig_db, 1: vehicle_db}`` (frames on other channels are counted as
-        ``other_channel``; ``channel`` must then be ``None``).
+        ``{0: rig_db, 1: vehicle_db}`` or ``{"CAN1": rig_db, "CAN2": vehicle_db}`` (frames
+        on other channels are counted as ``other_channel``; ``channel`` must then be
+        ``None``).
     channel_map
         Attached to the recording, so ``rec.quantity("engine_speed")`` works.
     channel
         Decode only frames of this CAN channel (a DBC bound to one bus); frames of other
-        channels are counted as ``other_channel``.
+        channels are counted as ``other_channel``. An ``int`` is dctval's channel number
+        (``FrameTable.channel``, python-can's); a string is the channel as the log's own tool
+        names it (``"CAN1"`` or ``"1"`` for a Vector log's first channel, ``"can0"``,
+        ``"bus 0"``; see :func:`dctval.core.channels.parse_bus`).
     progress
         Show a progress bar on a terminal (default: when stderr is a TTY).
 
@@ -126,14 +130,38 @@ def decode(frames: FrameTable,
     InputError
         The DBC matches none of the frame ids in the log.
     """
+    fmt = frames.report.format
     if isinstance(dbc, Mapping):
         if channel is not None:
             raise InputError(None, "give either a DBC per channel or one channel, not both")
-        return _decode_buses(frames, dbc, channel_map=channel_map, progress=progress)
+        buses: dict[int, object] = {}
+        for key, db in dbc.items():
+            number = _channel_number(key, frames)
+            if number in buses:
+                raise InputError(None, f"channel {key!r} is given twice (it is "
+                                 f"{bus_label(number, fmt)} of this {fmt} log)")
+            buses[number] = db
+        return _decode_buses(frames, buses, channel_map=channel_map, progress=progress)
+    if channel is not None:
+        channel = _channel_number(channel, frames)
     report = frames.report
     hasher = _hash_in_background(Path(report.path) if report.path else None)
     return _decode(frames, dbc, channel_map=channel_map, channel=channel, progress=progress,
                    hasher=hasher)
+
+
+def _channel_number(channel: int | str, frames: FrameTable) -> int:
+    """dctval's number of a channel given as a number (dctval's) or a name (the log's)."""
+    if isinstance(channel, (int, np.integer)) and not isinstance(channel, bool):
+        return int(channel)
+    return parse_bus(channel, frames.report.format, path=frames.report.path or None)
+
+
+def channel_counts(frames: FrameTable) -> dict[int, int]:
+    """Data frames per channel (dctval's numbers; -1 for frames without a channel)."""
+    usable = ~(frames.is_error | frames.is_remote)
+    values, counts = np.unique(frames.channel[usable], return_counts=True)
+    return {int(v): int(c) for v, c in zip(values.tolist(), counts.tolist())}
 
 
 def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel: int | None,
@@ -156,8 +184,10 @@ def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel:
         counts["other_channel"] = int(np.count_nonzero(usable & ~on_channel))
         if counts["other_channel"] and not np.any(usable & on_channel):
             present = np.unique(frames.channel[usable])
-            raise InputError(log_name, f"no data frames on channel {channel}; the log has "
-                             "channel(s) " + ", ".join(str(int(c)) for c in present))
+            fmt = report.format
+            raise InputError(log_name, f"no data frames on channel {bus_label(channel, fmt)}; "
+                             "the log has channel(s) "
+                             + ", ".join(bus_label(int(c), fmt) for c in present))
         usable &= on_channel
     every = bool(usable.all())
     rows_usable = np.arange(n, dtype=np.int64) if every else np.flatnonzero(usable)
@@ -291,7 +321,8 @@ def _decode_buses(frames: FrameTable, dbcs: Mapping, *, channel_map: ChannelMap 
     for ch, r in recs:
         for step in r.provenance[1:]:
             rec.log(f"channel {ch}: {step}")
-    rec.log(f"decoded channels {', '.join(str(ch) for ch, _ in recs)} with their own DBCs; "
+    rec.log(f"decoded channels {', '.join(bus_label(ch, report.format) for ch, _ in recs)} "
+            "with their own DBCs; "
             f"{counts['other_channel']} data frames on other channels")
     return rec
 
@@ -349,6 +380,7 @@ def _build_recording(frames: FrameTable, dbc, signals: list[Signal], counts: dic
             "dlc_mismatch": dlc_mismatch,
             "dbc": [{"path": p, "sha256": h} for p, h in dbc_sources(dbc)],
             "channel": channel,
+            "channels": channel_counts(frames),
         })
     rec = Recording(signals, metadata=metadata, channel_map=channel_map)
     rec.log(f"read {path.name if path else '<frames>'} ({report.format or 'frames'}, "
@@ -356,8 +388,8 @@ def _build_recording(frames: FrameTable, dbc, signals: list[Signal], counts: dic
     for p, h in dbc_sources(dbc) or [("<DBC built in code>", "-")]:
         rec.log(f"decoded with {p} sha256 {h}")
     if channel is not None:
-        rec.log(f"decoded channel {channel} only ({counts['other_channel']} frames on other "
-                "channels)")
+        rec.log(f"decoded channel {bus_label(channel, report.format)} only "
+                f"({counts['other_channel']} frames on other channels)")
     rec.log(f"decoded {counts['frames_decoded']} of {counts['frames_read']} frames: "
             f"{counts['unknown_id']} of unknown id in {len(unknown)} ids, "
             f"{counts['error_frames']} error, {counts['remote_frames']} remote, "
@@ -401,7 +433,8 @@ def resolve_dbc_and_map(
 def load_recording(log_path: str | PathLike[str],
                    dbc_paths: str | PathLike[str] | Sequence[str | PathLike[str]] | None = None,
                    map_path: str | PathLike[str] | ChannelMap | None = None, *,
-                   channel: int | None = None, progress: bool | None = None) -> Recording:
+                   channel: int | str | None = None,
+                   progress: bool | None = None) -> Recording:
     """Read a log and decode it: the one call most users need.
 
     Parameters
@@ -414,7 +447,7 @@ def load_recording(log_path: str | PathLike[str],
         TOML channel map (or a :class:`ChannelMap`); default the bundled rig map when the rig
         DBC is used, none otherwise.
     channel
-        Decode only this CAN channel.
+        Decode only this CAN channel (dctval's number, or the log's own name as a string).
     progress
         Progress bars on a terminal.
     """

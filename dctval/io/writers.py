@@ -231,3 +231,207 @@ def write_log(frames: FrameTable, path: str | PathLike[str], *,
         except BaseException:
             path.unlink(missing_ok=True)  # no half-written log left behind
             raise
+
+
+# -- exports of decoded recordings -------------------------------------------------------------
+#: Export suffix → what it needs beyond numpy/pandas: (module, extra to install).
+EXPORT_FORMATS: dict[str, tuple[str | None, str | None]] = {
+    ".csv": (None, None),
+    ".parquet": ("pyarrow", "parquet"),
+    ".mf4": ("asammdf", "mf4"),
+}
+
+
+def check_export_path(path: str | PathLike[str]) -> Path:
+    """Fail now, in one line, if ``path`` cannot be written as an export.
+
+    Checked before any log is read: the suffix, the folder (exists, is a folder, writable),
+    the path itself (not a folder) and the library the format needs.
+
+    Raises
+    ------
+    InputError
+        Naming the path and the problem.
+    """
+    import importlib.util
+    import os
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in EXPORT_FORMATS:
+        raise InputError(path, f"unsupported output suffix {path.suffix or '(none)'!r}; "
+                         "supported: " + ", ".join(EXPORT_FORMATS))
+    folder = path.parent
+    if not folder.exists():
+        raise InputError(path, f"output folder {str(folder)!r} does not exist")
+    if not folder.is_dir():
+        raise InputError(path, f"{str(folder)!r} is not a folder")
+    if path.is_dir():
+        raise InputError(path, "is a folder; give a file name")
+    if not os.access(folder, os.W_OK):
+        raise InputError(path, f"output folder {str(folder)!r} is not writable")
+    module, extra = EXPORT_FORMATS[suffix]
+    if module is not None and importlib.util.find_spec(module) is None:
+        raise InputError(path, f"{suffix} export needs {module}: pip install "
+                         f"'dctval[{extra}]'")
+    return path
+
+
+def export_signals(rec: Any) -> list[Any]:
+    """The signals an export writes, each converted and named ``"name [unit]"``.
+
+    A signal that is the source of a mapped quantity is written as that quantity in SI (the
+    map's scale, offset and unit applied); any other signal in SI when its unit is a physical
+    unit, else raw with the DBC's text (``flag``, ``-``, a value table). A mapped quantity whose
+    unit cannot give its dimension is written raw too (the data warnings name it): an export
+    never fails on units.
+    """
+    from dctval.core.channels import QUANTITIES
+    from dctval.core.errors import DctvalError
+
+    mapped: dict[str, str] = {}
+    for quantity in rec.channel_map.entries:
+        if quantity in QUANTITIES:
+            source = rec.quantity_source(quantity)
+            if source is not None:
+                mapped.setdefault(source, quantity)
+    out = []
+    for sig in rec:
+        converted = None
+        if sig.name in mapped:
+            try:
+                converted = rec.quantity(mapped[sig.name])
+            except DctvalError:
+                converted = None
+        if converted is None:
+            converted = sig.to_si()
+        unit = converted.unit or "1"
+        out.append(_replace(converted, name=f"{sig.name} [{unit}]"))
+    return out
+
+
+def _replace(sig: Any, **changes: Any) -> Any:
+    import dataclasses
+
+    return dataclasses.replace(sig, **changes)
+
+
+def _temp_beside(path: Path) -> Path:
+    """A temporary file in ``path``'s folder with the same suffix (renamed over it at the end)."""
+    import os
+    import tempfile
+
+    fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}",
+                                dir=path.parent)
+    os.close(fd)
+    return Path(name)
+
+
+def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None = None) -> Path:
+    """Write a decoded :class:`~dctval.core.recording.Recording` as CSV, Parquet or MF4.
+
+    Time is written in full precision as seconds relative to the recording's start (the first
+    frame, ``metadata.start_time``), with that absolute start [s since the POSIX epoch] kept
+    alongside: in a ``#`` comment line above the CSV header, in the Parquet schema metadata
+    (key ``dctval``), in the MF4 header's start time and comment. Values are written as
+    :func:`export_signals` says, one column ``name [unit]`` per signal; every float is written
+    so that it reads back to the same float64. The file appears only when complete (written
+    beside it, then renamed).
+
+    Parameters
+    ----------
+    rec
+        The recording.
+    path
+        ``.csv``, ``.parquet`` or ``.mf4``.
+    rate
+        Resample onto one uniform time base of this rate [Hz] (CSV and Parquet); ``None``
+        keeps every sample time (an outer join, empty where a signal has no sample).
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    import os
+
+    path = check_export_path(path)
+    start = float(rec.metadata.start_time)
+    signals = [_replace(s, t=s.t - start) for s in export_signals(rec)]
+    meta = {"start_time": start, "start_time_utc": _utc(start),
+            "time": "seconds relative to start_time", "source_file": rec.metadata.source_file,
+            "sha256": rec.metadata.sha256}
+    tmp = _temp_beside(path)
+    try:
+        suffix = path.suffix.lower()
+        if suffix == ".mf4":
+            _export_mf4(signals, tmp, start, meta)
+        else:
+            frame = _frame(signals, rate)
+            if suffix == ".csv":
+                with open(tmp, "w", encoding="utf-8", newline="") as fh:
+                    fh.write(f"# dctval export: time [s] relative to start_time = "
+                             f"{start!r} s POSIX ({meta['start_time_utc']}); source "
+                             f"{meta['source_file']}\n")
+                    frame.to_csv(fh)
+            else:
+                _export_parquet(frame, tmp, meta)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def _utc(start: float) -> str:
+    return datetime.fromtimestamp(start, tz=UTC).isoformat(timespec="microseconds")
+
+
+def _frame(signals: list[Any], rate: float | None) -> Any:
+    import pandas as pd
+
+    from dctval.core.recording import Recording
+
+    names = [s.name for s in signals]
+    if rate is not None:
+        return Recording(signals).to_dataframe(rate=rate, names=names)
+    series = []
+    for s in signals:
+        t, idx = np.unique(s.t, return_index=True)
+        series.append(pd.Series(np.asarray(s.values, np.float64)[idx], index=t, name=s.name))
+    frame = pd.concat(series, axis=1) if series else pd.DataFrame()
+    frame.index.name = "time [s]"
+    return frame
+
+
+def _export_parquet(frame: Any, path: Path, meta: dict) -> None:
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(frame.reset_index(), preserve_index=False)
+    schema_meta = dict(table.schema.metadata or {})
+    schema_meta[b"dctval"] = json.dumps(meta).encode()
+    pq.write_table(table.replace_schema_metadata(schema_meta), path)
+
+
+def _export_mf4(signals: list[Any], path: Path, start: float, meta: dict) -> None:
+    import json
+
+    from asammdf import MDF
+    from asammdf import Signal as MdfSignal
+
+    mdf = MDF(version="4.10")
+    mdf.header.start_time = datetime.fromtimestamp(start, tz=UTC)
+    mdf.header.comment = ("<HDcomment><TX>dctval export: " + json.dumps(meta)
+                          .replace("&", "&amp;").replace("<", "&lt;") + "</TX></HDcomment>")
+    groups: dict[bytes, list[Any]] = {}
+    for s in signals:
+        name, _, unit = s.name.rpartition(" [")
+        groups.setdefault(s.t.tobytes(), []).append(MdfSignal(
+            samples=np.asarray(s.values, dtype=np.float64), timestamps=s.t, name=name,
+            unit=unit[:-1]))
+    for sigs in groups.values():
+        mdf.append(sigs)
+    mdf.save(path, overwrite=True)
+    mdf.close()

@@ -257,8 +257,12 @@ def test_mostly_unknown_ids_warn_that_the_dbc_may_be_wrong(tmp_path, capsys):
                                                is_extended_id=False))
     code, out, _ = run_cli(capsys, path)
     assert code == 0
-    assert warnings_of(out) == [f"{path}: 30 of 31 data frames (97%) have ids the DBC does not "
-                                "know: is it the DBC of this bus?"]
+    found = warnings_of(out)
+    assert found[0] == (f"{path}: 30 of 31 data frames (97%) have ids the DBC does not "
+                        "know: is it the DBC of this bus?")
+    assert found[1].startswith(f"{path}: 17 of 19 mapped quantities have no samples: "
+                               "engine_speed (TCU_1.TCU_InputSpeed), clutch1_speed ")
+    assert len(found) == 2
 
 
 def test_a_clean_log_has_no_warning(tmp_path, capsys):
@@ -267,9 +271,20 @@ def test_a_clean_log_has_no_warning(tmp_path, capsys):
         for m in rig_messages():
             if m.arbitration_id != 0x120 or len(m.data) == 8:  # no short frame
                 writer.on_message_received(m)
-    code, out, _ = run_cli(capsys, path, "--fail-on-warning")
+    # a map of the quantities this log carries (the rig map's TCU_2 and ESP_2 are not in it)
+    cmap = tmp_path / "present.map.toml"
+    cmap.write_text('[channels]\nengine_speed = "TCU_1.TCU_InputSpeed"\n'
+                    'accel_x = { signal = "ACC_Body.ACC_X" }\n'
+                    'wheel_speed_fl = { signal = "ESP_1.ESP_WheelSpeed_FL", channel = "CAN1" }\n',
+                    encoding="utf-8")
+    code, out, _ = run_cli(capsys, path, "--map", cmap, "--fail-on-warning")
     assert code == 0
     assert warnings_of(out) == []
+    # with the rig map, the missing quantities are a warning, and --fail-on-warning fails
+    code, out, _ = run_cli(capsys, path, "--fail-on-warning")
+    assert code == 1
+    assert [w.split(": ", 1)[1][:40] for w in warnings_of(out)] == [
+        "6 of 19 mapped quantities have no sample"]
 
 
 def test_real_command_prints_one_line_and_no_traceback(logs, tmp_path):

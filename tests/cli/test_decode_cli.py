@@ -91,7 +91,14 @@ def test_summary_golden_lines(blf_log, capsys):
     # the short frame is also a warning at the top, naming the message and the lengths seen
     assert lines[2] == (f"WARNING   {blf_log}: message ENG_1: 1 of 101 frames shorter than "
                         "the DBC's 8 bytes (7 bytes: 1)")
-    assert sum(line.startswith("WARNING") for line in lines) == 1
+    # the rig map's quantities whose messages (TCU_2, ESP_2) this log lacks are named
+    assert lines[3] == (f"WARNING   {blf_log}: 6 of 19 mapped quantities have no samples: "
+                        "clutch1_torque (TCU_2.TCU_Clutch1Torque), clutch2_torque "
+                        "(TCU_2.TCU_Clutch2Torque), clutch1_pressure (TCU_2.TCU_Clutch1Pressure), "
+                        "clutch2_pressure (TCU_2.TCU_Clutch2Pressure), vehicle_speed "
+                        "(ESP_2.ESP_VehicleSpeed), brake (ESP_2.ESP_BrakeSwitch) (is it the DBC "
+                        "and map of this log?)")
+    assert sum(line.startswith("WARNING") for line in lines) == 2
     table = {line.split()[0]: line.split() for line in lines if line.startswith(("ACC_", "ENG_",
                                                                                 "TCU_", "ESP_"))}
     acc = table["ACC_Body.ACC_X"]
@@ -111,7 +118,7 @@ def test_output_files_in_si(blf_log, tmp_path, suffix, capsys):
     out = tmp_path / f"decoded{suffix}"
     assert main(["decode", str(blf_log), "-o", str(out)]) == 0
     assert f"wrote {out}" in capsys.readouterr().out
-    frame = pd.read_csv(out) if suffix == ".csv" else pd.read_parquet(out)
+    frame = pd.read_csv(out, comment="#") if suffix == ".csv" else pd.read_parquet(out)
     col = "TCU_1.TCU_InputSpeed [rad/s]"
     values = frame[col].dropna().to_numpy()
     expected = (800 + 1000 * np.arange(100) * 0.01) * 2 * np.pi / 60
@@ -145,10 +152,19 @@ def test_wrong_dbc_and_bad_inputs(blf_log, tmp_path, capsys):
 
 
 def test_channel_option(blf_log, capsys):
-    assert main(["decode", str(blf_log), "--channel", "5"]) == 2  # nothing on channel 5
-    assert "no data frames on channel 5; the log has channel(s) 0" in capsys.readouterr().err
-    assert main(["decode", str(blf_log), "--channel", "0"]) == 0
-    assert "frames:   1 263 read, 1 251 decoded" in capsys.readouterr().out
+    """A Vector log's channels are named as Vector does: CAN1 (or 1) is the first."""
+    assert main(["decode", str(blf_log), "--channel", "5"]) == 2  # nothing on CAN5
+    assert "no data frames on channel CAN5; the log has channel(s) CAN1" in (
+        capsys.readouterr().err)
+    for name in ("1", "CAN1", "can1"):
+        assert main(["decode", str(blf_log), "--channel", name]) == 0
+        out = capsys.readouterr().out
+        assert "frames:   1 263 read, 1 251 decoded" in out
+        assert "channels: CAN1 (1 261 frames)" in out
+    assert main(["decode", str(blf_log), "--channel", "0"]) == 2
+    assert "counts its channels from CAN1" in capsys.readouterr().err
+    assert main(["decode", str(blf_log), "--channel", "left"]) == 2
+    assert "--channel 'left' is not a channel name" in capsys.readouterr().err
 
 
 def test_subprocess_real_command(blf_log, tmp_path):
@@ -178,15 +194,15 @@ def test_one_dbc_per_bus(tmp_path, capsys):
     with can.BLFWriter(path) as writer:
         for m in messages:
             writer.on_message_received(m)
-    code = main(["decode", str(path), "--bus-dbc", "0", str(RIG_DBC), "--bus-dbc", "1",
+    code = main(["decode", str(path), "--bus-dbc", "1", str(RIG_DBC), "--bus-dbc", "CAN2",
                  str(vehicle), "-o", str(tmp_path / "out.csv")])
     assert code == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[1:3] == [f"dbc:      {RIG_DBC}  (channel 0)",
-                          f"dbc:      {vehicle}  (channel 1)"]
+    assert lines[1:3] == [f"dbc:      {RIG_DBC}  (channel CAN1)",
+                          f"dbc:      {vehicle}  (channel CAN2)"]
     assert "frames:   1 313 read, 1 301 decoded" in lines
     assert "unknown:  10 frames of 2 ids not in the DBC: 0x7FF@0 (7), 0x555@0 (3)" in lines
-    frame = pd.read_csv(tmp_path / "out.csv")
+    frame = pd.read_csv(tmp_path / "out.csv", comment="#")
     rpm = frame["VEH_Engine.VEH_Rpm [rad/s]"].dropna().to_numpy()
     np.testing.assert_allclose(rpm, (1000 + np.arange(50)) * 2 * np.pi / 60)
     assert main(["decode", str(path), "--bus-dbc", "1", str(vehicle), "--channel", "1"]) == 2
