@@ -15,7 +15,13 @@ suffix         reader
 ``.csv``       python-can ``CSVReader`` (chunked, as above)
 ``.db``        python-can ``SqliteReader`` (chunked)
 ``.mf4``       python-can ``MF4Reader`` (needs asammdf: ``pip install 'dctval[mf4]'``)
+(any)          :func:`dctval.io.gvret.read_gvret` -- SavvyCAN GVRET CSV, recognised by its
+               header line whatever the suffix
 =============  ==============================================================================
+
+A ``.csv`` file is read by python-can only when its header is python-can's
+(:data:`CSV_DIALECTS`); any other header is an error naming the header seen and the dialects
+known.
 
 After reading, timestamps that go backwards are counted (``timestamps_backwards``, first
 positions listed) and kept in file order.
@@ -55,6 +61,31 @@ def _candump(path: Path, *, progress: bool | None = None) -> FrameTable:
     return read_candump(path, progress=progress)
 
 
+def _gvret(path: Path, *, progress: bool | None = None) -> FrameTable:
+    from dctval.io.gvret import read_gvret
+
+    return read_gvret(path, progress=progress)
+
+
+#: CSV dialects read → their header line.
+CSV_DIALECTS: dict[str, str] = {
+    "python-can CSV": "timestamp,arbitration_id,extended,remote,error,dlc,data",
+    "SavvyCAN GVRET": "Time Stamp,ID,Extended,Dir,Bus,LEN,D1,D2,D3,D4,D5,D6,D7,D8",
+}
+
+
+def _csv(path: Path, *, progress: bool | None = None) -> FrameTable:
+    """A ``.csv`` log: GVRET (dispatched before) or python-can's CSV, by the header."""
+    from dctval.io.gvret import first_line
+
+    header = first_line(path)
+    fields = [f.strip().lower() for f in header.lstrip("\ufeff").split(",")]
+    if fields != CSV_DIALECTS["python-can CSV"].split(","):
+        raise InputError(path, f"unknown CSV dialect: header {header[:100]!r}; known dialects: "
+                         + "; ".join(f"{k} ({v})" for k, v in CSV_DIALECTS.items()), "line 1")
+    return _generic(path, fmt="csv", progress=progress)
+
+
 def _generic(path: Path, *, fmt: str, progress: bool | None = None) -> FrameTable:
     from dctval.io.logreader import read_with_logreader
 
@@ -67,7 +98,7 @@ FRAME_READERS: dict[str, FrameReader] = {
     ".asc": _asc,
     ".log": _candump,
     ".trc": partial(_generic, fmt="trc"),
-    ".csv": partial(_generic, fmt="csv"),
+    ".csv": _csv,
     ".db": partial(_generic, fmt="db"),
     ".mf4": partial(_generic, fmt="mf4"),
 }
@@ -130,7 +161,8 @@ def read_frames(path: str | os.PathLike[str], *, progress: bool | None = None) -
     Parameters
     ----------
     path
-        ``.blf .asc .log .trc .csv .db .mf4`` (and ``.gz`` variants but ``.db.gz``).
+        ``.blf .asc .log .trc .csv .db .mf4`` (and ``.gz`` variants but ``.db.gz``), or a
+        GVRET CSV under any name.
     progress
         Show a progress bar on stderr (default: only when it is a terminal).
 
@@ -152,7 +184,7 @@ def read_frames(path: str | os.PathLike[str], *, progress: bool | None = None) -
         raise InputError(path, "file not found")
     if path.is_dir():
         raise InputError(path, "is a directory, not a log file")
-    reader = reader_for(path)
+    reader = _gvret if _is_gvret(path) else reader_for(path)
     if path.stat().st_size == 0:
         raise InputError(path, "no CAN frames in file (the file is empty)", "byte 0")
     try:
@@ -161,6 +193,16 @@ def read_frames(path: str | os.PathLike[str], *, progress: bool | None = None) -
         raise InputError(path, "permission denied") from None
     count_backwards(table)
     return table
+
+
+def _is_gvret(path: Path) -> bool:
+    """Whether the file starts with a GVRET CSV header (any suffix; not for binary formats)."""
+    suffixes = [s.lower() for s in path.suffixes]
+    if suffixes[-1:] in ([".blf"], [".mf4"], [".db"]) or not path.is_file():
+        return False
+    from dctval.io.gvret import first_line, is_gvret_header
+
+    return is_gvret_header(first_line(path))
 
 
 def count_backwards(table: FrameTable) -> int:
