@@ -316,7 +316,7 @@ class Recording:
         for s in chosen:
             t, idx = np.unique(s.t, return_index=True)
             series.append(pd.Series(s.values[idx], index=t, name=s.name))
-        frame = pd.concat(series, axis=1) if series else pd.DataFrame()
+        frame = pd.concat(series, axis=1).sort_index() if series else pd.DataFrame()
         frame.index.name = "time [s]"
         return frame
 

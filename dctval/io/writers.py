@@ -398,7 +398,7 @@ def _frame(signals: list[Any], rate: float | None) -> Any:
     for s in signals:
         t, idx = np.unique(s.t, return_index=True)
         series.append(pd.Series(np.asarray(s.values, np.float64)[idx], index=t, name=s.name))
-    frame = pd.concat(series, axis=1) if series else pd.DataFrame()
+    frame = pd.concat(series, axis=1).sort_index() if series else pd.DataFrame()
     frame.index.name = "time [s]"
     return frame
 

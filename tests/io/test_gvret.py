@@ -174,3 +174,29 @@ def test_two_hundred_mutants_raise_nothing_and_lose_nothing(tmp_path) -> None:
             1 for _, what in table.report.problems if what.startswith("data bytes past"))
         assert table.data.shape == (len(table), 64)
         assert np.all(table.dlc <= 64)
+
+
+def test_decode_gvret_with_one_dbc_per_bus(tmp_path, capsys) -> None:
+    """SavvyCAN counts buses from 0: '--bus-dbc 1 x.dbc' and 'bus 1' are its second bus."""
+    from dctval.cli import main
+
+    dbc = tmp_path / "body.dbc"
+    dbc.write_text('VERSION ""\nNS_ :\nBS_:\nBU_: X\nBO_ 299 BODY: 2 X\n'
+                   ' SG_ Speed : 0|16@1+ (0.01,0) [0|655.35] "kph" X\n', encoding="utf-8")
+    msgs = [can.Message(timestamp=ORIGIN + k * 0.02, arbitration_id=0x12B, channel=bus,
+                        is_extended_id=False, data=(k * 100 + bus).to_bytes(2, "little"))
+            for k in range(50) for bus in (0, 1)]
+    log = write_gvret(tmp_path / "two_buses.csv", msgs)
+    for name in ("1", "bus 1"):
+        out = tmp_path / "speed.csv"
+        assert main(["decode", str(log), "--bus-dbc", name, str(dbc), "-o", str(out)]) == 0
+        lines = capsys.readouterr().out.splitlines()
+        assert lines[0] == f"log:      {log}  (gvret)"
+        assert f"dbc:      {dbc}  (channel bus 1)" in lines
+        assert "channels: bus 0 (50 frames), bus 1 (50 frames)" in lines
+        assert "channel:  50 frames on other channels skipped (no DBC for them)" in lines
+        import pandas as pd
+
+        frame = pd.read_csv(out, comment="#")
+        speed = frame["BODY.Speed [m/s]"].to_numpy()
+        np.testing.assert_allclose(speed, (np.arange(50) * 100 + 1) * 0.01 / 3.6)
