@@ -259,3 +259,17 @@ def test_channel_name_errors() -> None:
         parse_bus("left", "blf")
     assert bus_label(0, "blf") == "CAN1" and bus_label(0, "candump") == "can0"
     assert bus_label(2, "gvret") == "bus 2" and bus_label(-1, "blf") == "(no channel)"
+
+
+def test_the_readme_map_example_loads(tmp_path) -> None:
+    import re
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"```toml\n(# car\.map\.toml.*?)```", readme, re.S).group(1)
+    path = tmp_path / "car.map.toml"
+    path.write_text(block, encoding="utf-8")
+    cmap = load_channel_map(path)
+    assert cmap.entries["accel_x"].scale == -1.0
+    assert cmap.entries["clutch1_pressure"].unit == "bar"
+    assert cmap.entries["gear"].channel == "CAN2" and cmap.entries["gear"].line == 7

@@ -178,3 +178,23 @@ def test_bus_names_of_a_vector_log_and_the_map_channel(car, tmp_path, capsys) ->
     code, lines, _ = _decode(capsys, log, "--dbc", dbc, "--map", cmap2)
     assert any("1 of 1 mapped quantities have no samples: engine_speed (EngineSpeed on "
                "channel CAN2)" in x for x in lines if x.startswith("WARNING"))
+
+
+def test_diagnose_and_compare_name_the_missing_quantities(car, tmp_path, capsys) -> None:
+    log, dbc, _ = car
+    cmap = tmp_path / "partial.map.toml"
+    cmap.write_text('[channels]\nengine_speed = "EMS_1.EngineSpeed"\n'
+                    'accelerator_pedal = "EMS_1.PedalPosition"\n'        # not in this DBC
+                    'clutch1_torque = "TCU_9.Clutch1Torque"\n', encoding="utf-8")
+    missing = ("2 of 3 mapped quantities have no samples: accelerator_pedal "
+               "(EMS_1.PedalPosition), clutch1_torque (TCU_9.Clutch1Torque)")
+    main(["diagnose", str(log), "--dbc", str(dbc), "--map", str(cmap)])
+    out = capsys.readouterr().out
+    assert f"warning: {log}: {missing}" in out
+    code = main(["compare", str(log), "--dbc", str(dbc), "--map", str(cmap), "--no-figures",
+                 "-o", str(tmp_path / "report")])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert ("note: no launch detected in the log (mapped quantities with no samples: "
+            "accelerator_pedal, clutch1_torque): nothing to compare") in out
+    assert f"{log}: {missing}" in out
