@@ -34,6 +34,7 @@ READER_WARNINGS = {
     "parse_errors": "reading stopped early: {message}",
     "gzip_errors": "{message}; the {frames} frames before the break are kept",
     "garbage_lines": "{n} unparsable line(s) skipped{lines}",
+    "bytes_past_len": "{n} line(s) with more data bytes than their LEN (LEN bytes kept)",
     "negative_timestamps": "{n} line(s) with a negative time (kept)",
     "timestamps_backwards": "{n} timestamp(s) go backwards (kept in file order)",
     "no_start_date": "no date line: timestamps are relative, not absolute",
