@@ -242,6 +242,11 @@ EXPORT_FORMATS: dict[str, tuple[str | None, str | None]] = {
 }
 
 
+#: A start time after this [s since the POSIX epoch, 1980-01-01] is a POSIX time; an earlier one
+#: is a logger's own clock (SavvyCAN's µs counter, a relative ASC).
+POSIX_AFTER = 315532800.0
+
+
 def check_export_path(path: str | PathLike[str]) -> Path:
     """Fail now, in one line, if ``path`` cannot be written as an export.
 
@@ -358,7 +363,9 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
     path = check_export_path(path)
     start = float(rec.metadata.start_time)
     signals = [_replace(s, t=s.t - start) for s in export_signals(rec)]
-    meta = {"start_time": start, "start_time_utc": _utc(start),
+    clock = "POSIX" if start >= POSIX_AFTER else "logger clock"
+    meta = {"start_time": start, "clock": clock,
+            "start_time_utc": _utc(start) if clock == "POSIX" else None,
             "time": "seconds relative to start_time", "source_file": rec.metadata.source_file,
             "sha256": rec.metadata.sha256}
     tmp = _temp_beside(path)
@@ -370,9 +377,10 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
             frame = _frame(signals, rate)
             if suffix == ".csv":
                 with open(tmp, "w", encoding="utf-8", newline="") as fh:
-                    fh.write(f"# dctval export: time [s] relative to start_time = "
-                             f"{start!r} s POSIX ({meta['start_time_utc']}); source "
-                             f"{meta['source_file']}\n")
+                    when = (f"s POSIX ({meta['start_time_utc']})" if clock == "POSIX"
+                            else "s of the logger's clock")
+                    fh.write(f"# dctval export: time [s] relative to start_time = {start!r} "
+                             f"{when}; source {meta['source_file']}\n")
                     frame.to_csv(fh)
             else:
                 _export_parquet(frame, tmp, meta)

@@ -197,6 +197,10 @@ def test_decode_gvret_with_one_dbc_per_bus(tmp_path, capsys) -> None:
         assert "channel:  50 frames on other channels skipped (no DBC for them)" in lines
         import pandas as pd
 
+        header = out.read_text(encoding="utf-8").splitlines()[0]
+        assert header.startswith(f"# dctval export: time [s] relative to start_time = {ORIGIN!r}"
+                                 " s of the logger's clock")      # µs counter, not POSIX
         frame = pd.read_csv(out, comment="#")
+        np.testing.assert_allclose(frame["time [s]"], np.arange(50) * 0.02, atol=1e-9)
         speed = frame["BODY.Speed [m/s]"].to_numpy()
         np.testing.assert_allclose(speed, (np.arange(50) * 100 + 1) * 0.01 / 3.6)
