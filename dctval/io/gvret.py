@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import gzip
 import os
+import re
 import zlib
 from pathlib import Path
 from typing import TextIO
@@ -40,6 +41,28 @@ HEADER_LINE = "Time Stamp,ID,Extended,Dir,Bus,LEN,D1,D2,D3,D4,D5,D6,D7,D8"
 
 _BOOL = {"true": True, "false": False, "1": True, "0": False}
 _GZIP_ERRORS = (EOFError, zlib.error, gzip.BadGzipFile, OSError)
+
+
+#: A well-formed line as SavvyCAN writes it (two-digit bytes, each with its comma): parsed
+#: with one match; any other line goes through :func:`_parse`, which also says what is wrong.
+_FAST_LINE = re.compile(r"(\d+),([0-9A-Fa-f]{1,8}),(true|false),([RT]x),(\d+),(\d{1,2}),"
+                        r"((?:[0-9A-Fa-f]{2},)*)\r?\n?")
+
+
+def _parse_fast(line: str) -> tuple[float, int, bool, bool, int, bytes, bool] | None:
+    """:func:`_parse` of a line :data:`_FAST_LINE` matches exactly, else ``None``."""
+    match = _FAST_LINE.fullmatch(line)
+    if match is None:
+        return None
+    stamp, ident, ext, direction, bus, length, data = match.groups()
+    extended = ext == "true"
+    frame_id = int(ident, 16)
+    n = int(length)
+    payload = bytes.fromhex(data.replace(",", ""))
+    if n > MAX_DATA or len(payload) < n or frame_id > (0x1FFFFFFF if extended else 0x7FF):
+        return None                                   # let _parse name the problem
+    return (int(stamp) * 1e-6, frame_id, extended, direction == "Tx", int(bus), payload[:n],
+            len(payload) > n)
 
 
 def _fields(line: str) -> list[str]:
@@ -166,7 +189,7 @@ def read_gvret(path: str | os.PathLike[str], *, progress: bool | None = None) ->
                 if not line.strip():
                     report.count("blank_lines")
                     continue
-                parsed = _parse(_fields(line))
+                parsed = _parse_fast(line) or _parse(_fields(line))
                 if isinstance(parsed, str):
                     _bad(report, lineno, line, parsed)
                     continue

@@ -11,7 +11,14 @@ import numpy as np
 import pytest
 
 from dctval.core.errors import InputError
-from dctval.io.gvret import HEADER_LINE, is_gvret_header, read_gvret
+from dctval.io.gvret import (
+    HEADER_LINE,
+    _fields,
+    _parse,
+    _parse_fast,
+    is_gvret_header,
+    read_gvret,
+)
 from dctval.io.readers import read_frames
 
 ORIGIN = 166.064_000  # [s] SavvyCAN's arbitrary time origin (µs counter of the logger)
@@ -158,6 +165,9 @@ def test_two_hundred_mutants_raise_nothing_and_lose_nothing(tmp_path) -> None:
     base = [gvret_line(m) for m in gvret_messages(40, seed=11)]
     for k in range(200):
         lines = [(_mutate(x, rng) if rng.random() < 0.3 else x) for x in base]
+        for line in lines:                 # the one-regex fast path agrees with the full parser
+            fast = _parse_fast(line + "\n")
+            assert fast is None or fast == _parse(_fields(line)), line
         path = tmp_path / f"mutant_{k}.csv"
         path.write_text("\n".join([HEADER_LINE, *lines]) + "\n", encoding="utf-8")
         try:
