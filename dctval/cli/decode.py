@@ -2,12 +2,15 @@
 
 The summary starts with one ``WARNING`` line per kind of data loss or doubt (a truncated file,
 skipped containers, unparsable lines, timestamps going backwards, a DBC that knows few of the
-log's ids, frames shorter than their DBC message), each naming the file, the first position
-and the count. Then frames read and decoded, error and remote frames, unknown ids (the top
-ones with counts), DLC mismatches, the reader's counts and first problems with their
-positions, and one line per signal with its sample count, rate [Hz] and time span [s].
-``-o`` writes the decoded signals (in SI) as CSV, Parquet or MF4. ``--fail-on-warning`` makes
-any warning exit with code 1 (for CI).
+log's ids, frames shorter than their DBC message, mapped quantities without samples, signals
+mostly outside their DBC range, a map unit of the wrong dimension), each naming the file, the
+first position and the count. Then the channels as the log names them (``CAN1``, ``can0``,
+``bus 0``) with their frame counts, frames read and decoded, error and remote frames, unknown
+ids (the top ones with counts), DLC mismatches, the reader's counts and first problems with
+their positions, and one line per signal with its sample count, rate [Hz] and time span [s].
+``-o`` writes the decoded signals as CSV, Parquet or MF4
+(:func:`dctval.io.writers.write_recording`); a bad ``-o`` fails before the log is read.
+``--fail-on-warning`` makes any warning exit with code 1 (for CI).
 """
 
 from __future__ import annotations
@@ -29,9 +32,10 @@ def add_parser(subparsers) -> None:
     """Register ``decode``."""
     parser = subparsers.add_parser(
         "decode", help="decode a CAN log with a DBC and summarise it",
-        description="Read a CAN log (.blf .asc .mf4 .trc .log .csv .db, optionally .gz), "
-        "decode it with DBC files and print frame counts, unknown ids, DLC mismatches, "
-        "reader problems and each signal's rate and time span.")
+        description="Read a CAN log (.blf .asc .mf4 .trc .log .csv .db, optionally .gz; a "
+        "SavvyCAN GVRET CSV under any name), decode it with DBC files and print frame counts "
+        "per channel, unknown ids, DLC mismatches, reader problems, wrong-DBC warnings and "
+        "each signal's rate and time span.")
     parser.add_argument("log", type=Path, metavar="LOG", help="the CAN log file")
     add_dbc_arguments(parser)
     parser.add_argument("-o", "--output", type=Path, metavar="OUT",
