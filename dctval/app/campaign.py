@@ -11,9 +11,11 @@ and returns its ``report.json``-level data; the parent merges.
 from __future__ import annotations
 
 import os
+import sys
 import time
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections import deque
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
@@ -53,8 +55,9 @@ class CampaignResult:
     def exit_code(self, fail_on: str = "fail") -> int:
         """1 when a log failed to read or any criterion reached ``fail_on``, else 0.
 
-        ``fail_on``: ``"fail"`` (failures and errors), ``"warn"`` (also warnings) or
-        ``"never"`` (always 0).
+        ``fail_on``: ``"fail"`` (failures and errors), ``"warn"`` (also warnings, and
+        ``pass_incomplete``: criteria passed on a log the readers could not read
+        completely) or ``"never"`` (always 0).
         """
         from dctval.report.junit import FailedLog
 
@@ -62,7 +65,7 @@ class CampaignResult:
             return EXIT_OK
         if fail_on not in ("fail", "warn"):
             raise ValueError(f"fail_on must be fail, warn or never, not {fail_on!r}")
-        bad = {"fail"} if fail_on == "fail" else {"fail", "warn"}
+        bad = {"fail"} if fail_on == "fail" else {"fail", "warn", "pass_incomplete"}
         for entry in self.entries:
             if isinstance(entry, FailedLog) or entry.verdict in bad:
                 return EXIT_FAILED
@@ -89,11 +92,14 @@ def find_logs(inputs: Sequence[str | PathLike[str]]) -> list[Path]:
 
 
 def _report_dir_names(logs: list[Path]) -> list[str]:
-    """A unique folder name per log (its file name, numbered when names repeat)."""
+    """A unique folder name per log: its file name with every character but letters, digits,
+    ``-`` and ``_`` as ``_`` (``run1.blf`` → ``run1_blf``; nothing a shell, a URL or Windows
+    reads specially), numbered when names repeat."""
     names: list[str] = []
     seen: dict[str, int] = {}
     for log in logs:
-        base = log.name.replace(".", "_")
+        base = "".join(ch if (ch.isascii() and ch.isalnum()) or ch in "-_" else "_"
+                       for ch in log.name)
         n = seen.get(base, 0)
         seen[base] = n + 1
         names.append(base if n == 0 else f"{base}-{n + 1}")
@@ -124,7 +130,8 @@ def run_one(log: str, out_dir: str, options: dict[str, Any]) -> Any:
 
 def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[str] = "reports",
                  *, jobs: int | None = None, scheduler: str | None = None,
-                 options: dict[str, Any] | None = None, progress: bool | None = None
+                 options: dict[str, Any] | None = None, progress: bool | None = None,
+                 force: bool = False, worker: Callable[..., Any] | None = None
                  ) -> CampaignResult:
     """Compare every log and write the campaign outputs.
 
@@ -134,7 +141,9 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
         Log files and/or folders of logs.
     out_dir
         Output folder: ``index.html``, ``junit.xml``, ``summary.md`` and one sub-folder per
-        log with its report.
+        log with its report. The whole campaign is written into a staging folder next to it
+        and switched in as one set, with the marker ``dctval-run.json`` written last
+        (:mod:`dctval.core.atomic`).
     jobs
         Worker processes (default: all cores); 1 runs in this process.
     scheduler
@@ -144,51 +153,120 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
         channel_map, scenario, params, tolerances, command …).
     progress
         Progress bar on a terminal.
+    force
+        Replace an earlier run in ``out_dir`` (see :func:`dctval.core.atomic.plan_output_dir`;
+        checked before any log is read).
+    worker
+        The function run per log, ``worker(log, out_dir, options)`` (default
+        :func:`run_one`); module-level, so that it pickles to the worker processes.
     """
+    from dctval import __version__
+    from dctval.core.atomic import plan_output_dir, write_text
     from dctval.core.progress import Progress
     from dctval.report.index import write_index
-    from dctval.report.junit import write_junit
+    from dctval.report.junit import FailedLog, write_junit
     from dctval.report.markdown import campaign_markdown
 
     tic = time.perf_counter()
     logs = find_logs(inputs)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    plan = plan_output_dir(out, force=force)
+    if plan.note:
+        print(f"note: {plan.note}", file=sys.stderr)
     names = _report_dir_names(logs)
     options = dict(options or {})
-    tasks = [(str(log), str(out / name)) for log, name in zip(logs, names)]
-    results: list[Any] = [None] * len(tasks)
-    with Progress(len(tasks), "report", enabled=progress) as bar:
-        if scheduler:
-            _run_dask(scheduler, tasks, options, results, bar)
-        elif (jobs or os.cpu_count() or 1) <= 1 or len(tasks) == 1:
-            for i, (log, sub) in enumerate(tasks):
-                results[i] = run_one(log, sub, options)
-                bar.update()
-        else:
-            workers = min(jobs or os.cpu_count() or 1, len(tasks))
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = {pool.submit(run_one, log, sub, options): i
-                           for i, (log, sub) in enumerate(tasks)}
-                for fut in as_completed(futures):
-                    i = futures[fut]
-                    results[i] = _outcome(fut, tasks[i][0])
+    options.pop("force", None)      # applies to the campaign folder, not to each log's
+    worker = worker or run_one
+    marker = {"kind": "campaign", "dctval_version": __version__,
+              "command": options.get("command"), "logs": [str(log) for log in logs]}
+    with plan.stage(marker) as staging:
+        tasks = [(str(log), str(staging / name)) for log, name in zip(logs, names)]
+        results: list[Any] = [None] * len(tasks)
+        with Progress(len(tasks), "report", enabled=progress) as bar:
+            if scheduler:
+                _run_dask(scheduler, tasks, options, results, bar, worker)
+            elif (jobs or os.cpu_count() or 1) <= 1 or len(tasks) == 1:
+                for i, (log, sub) in enumerate(tasks):
+                    results[i] = worker(log, sub, options)
                     bar.update()
-    from dctval.report.junit import FailedLog
-
-    links = [None if isinstance(r, FailedLog) else f"{name}/report.html"
-             for r, name in zip(results, names)]
+            else:
+                workers = min(jobs or os.cpu_count() or 1, len(tasks))
+                _run_pool(workers, tasks, options, results, bar, worker)
+        links = [None if isinstance(r, FailedLog) else f"{name}/report.html"
+                 for r, name in zip(results, names)]
+        entries = list(zip(results, links))
+        write_index(entries, staging / "index.html")
+        write_junit(results, staging / "junit.xml")
+        write_text(staging / "summary.md", campaign_markdown(entries))
+        marker["verdicts"] = [getattr(r, "verdict", "error") for r in results]
     campaign = CampaignResult(results, links, out)
-    entries = list(zip(results, links))
-    write_index(entries, out / "index.html")
-    write_junit(results, out / "junit.xml")
-    (out / "summary.md").write_text(campaign_markdown(entries), encoding="utf-8")
     campaign.wall_time = time.perf_counter() - tic
     return campaign
 
 
+def _run_pool(workers: int, tasks: list[tuple[str, str]], options: dict[str, Any],
+              results: list[Any], bar: Any, worker: Callable[..., Any]) -> None:
+    """Run ``tasks`` on a process pool; a worker process that dies fails only its own log.
+
+    At most ``workers`` logs are in flight, so a pool that breaks (a worker killed, out of
+    memory, crashed in native code: ``BrokenProcessPool``) loses at most those. Each of them
+    is then run again alone on a fresh pool: the logs that succeed alone were innocent, the
+    one that breaks its pool alone fails with "worker process died". The other logs go on on
+    a fresh pool as before.
+    """
+    from concurrent.futures.process import BrokenProcessPool
+
+    from dctval.report.junit import FailedLog
+
+    pending = deque(range(len(tasks)))
+    suspects: deque[int] = deque()
+    while pending or suspects:
+        lost: list[int] = []
+        alone = False
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            inflight: dict[Any, int] = {}
+            while (pending or suspects or inflight) and not lost:
+                if suspects:
+                    if not inflight:
+                        i = suspects.popleft()
+                        inflight[pool.submit(worker, *tasks[i], options)] = i
+                        alone = True
+                else:
+                    alone = False
+                    while pending and len(inflight) < workers:
+                        i = pending.popleft()
+                        inflight[pool.submit(worker, *tasks[i], options)] = i
+                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    i = inflight.pop(fut)
+                    try:
+                        results[i] = fut.result()
+                    except BrokenProcessPool:
+                        lost.append(i)
+                        continue
+                    except Exception as exc:  # noqa: BLE001 - e.g. a result that won't unpickle
+                        results[i] = FailedLog(tasks[i][0], f"worker failed: "
+                                               f"{type(exc).__name__}: {exc}")
+                    bar.update()
+            if lost:
+                # every future still in flight on a broken pool is lost with it
+                lost.extend(inflight.values())
+                for fut in inflight:
+                    fut.cancel()
+        if not lost:
+            continue
+        if alone:
+            (i,) = lost
+            results[i] = FailedLog(tasks[i][0], "worker process died while comparing this "
+                                   "log (killed, out of memory or crashed; it died again when "
+                                   "run alone); the other logs were compared")
+            bar.update()
+        else:
+            suspects.extend(sorted(lost))
+
+
 def _run_dask(address: str, tasks: list[tuple[str, str]], options: dict[str, Any],
-              results: list[Any], bar: Any) -> None:
+              results: list[Any], bar: Any, worker: Callable[..., Any]) -> None:
     try:
         from distributed import Client
         from distributed import as_completed as dask_completed
@@ -196,7 +274,7 @@ def _run_dask(address: str, tasks: list[tuple[str, str]], options: dict[str, Any
         raise InputError(None, "--scheduler needs dask distributed: pip install "
                          "'dctval[dask]'") from None
     with Client(address) as client:
-        futures = [client.submit(run_one, log, sub, options, pure=False) for log, sub in tasks]
+        futures = [client.submit(worker, log, sub, options, pure=False) for log, sub in tasks]
         index = {f.key: i for i, f in enumerate(futures)}
         for fut in dask_completed(futures):
             i = index[fut.key]

@@ -215,7 +215,7 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
                 scenario: Any = None, params: Any = None, tolerances: Any = None,
                 out_dir: str | PathLike[str] | None = "reports", rate: float = 500.0,
                 command: str | None = None, figures: bool = True,
-                progress: bool | None = None) -> CompareResult:
+                progress: bool | None = None, force: bool = False) -> CompareResult:
     """Compare a test log with the model, launch by launch, and write the reports.
 
     Parameters
@@ -244,6 +244,12 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
         Draw the figures of the HTML report.
     progress
         Progress bar on a terminal.
+    force
+        Replace an earlier run's outputs in ``out_dir``. Without it an earlier run is an
+        ``InputError`` (raised before any work), except in the default ``reports/`` where
+        it is replaced with a note on stderr; a folder holding other files is always
+        refused (:func:`dctval.core.atomic.plan_output_dir`). The outputs are switched in
+        as one set (:func:`dctval.report.write_outputs`).
     """
     from dctval import __version__
     from dctval.core.progress import Progress
@@ -255,6 +261,13 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     log_path = Path(log_path)
     if not log_path.is_file():
         raise InputError(log_path, "log file not found")
+    if out_dir is not None:
+        from dctval.core.atomic import plan_output_dir
+
+        # a folder that must not be replaced fails before any decoding
+        plan = plan_output_dir(out_dir, force=force)
+        if plan.note:
+            print(f"note: {plan.note}", file=sys.stderr)
     # bad tolerance files and unknown scenario names fail before any decoding
     tol = tolerances if isinstance(tolerances, dict) else load_tolerances(tolerances)
     if scenario is not None and str(scenario) != "auto":
@@ -272,7 +285,8 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     result.dbc = [{"path": str(p), "sha256": sha256_file(p)} for p in _used_dbcs(dbc_paths)]
     result.channel_map = str(channel_map) if channel_map else _default_map(dbc_paths)
     result.counts = {k: int(v) for k, v in rec.metadata.counts.items()}
-    result.notes.extend(f"data lost or doubtful: {line}" for line in data_warnings(rec))
+    result.data_warnings = data_warnings(rec)
+    result.notes.extend(f"data lost or doubtful: {line}" for line in result.data_warnings)
     result.provenance = {
         "dctval_version": __version__,
         "command": command if command is not None else " ".join(sys.argv),
@@ -302,7 +316,9 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
         for launch in launches:
             try:
                 comparison = compare_launch(rec, launch, chosen, vehicle, tol, rate=rate)
-            except (DctvalError, ValueError) as exc:
+            except DctvalError as exc:
+                # only a problem dctval reports in words becomes a per-launch note; any other
+                # exception (numpy, a logic error) is a bug and ends the command (exit 3)
                 comparison = LaunchComparison(launch.index, float(launch.start),
                                               float(launch.end), bool(launch.lockup),
                                               error=str(exc))
@@ -315,7 +331,7 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     if out_dir is not None:
         from dctval.report import write_outputs
 
-        write_outputs(result, out_dir, figures=figures)
+        write_outputs(result, out_dir, figures=figures, force=True)
     return result
 
 

@@ -27,8 +27,14 @@ def add_validation_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fail-on", choices=("fail", "warn", "never"), default="fail",
                         help="exit with 1 when a criterion fails (default), also when one "
                         "warns, or never")
+    parser.add_argument("--fail-on-warning", action="store_const", dest="fail_on",
+                        const="warn", help="same as --fail-on warn (as in dctval decode): "
+                        "also fail on warnings and on data the readers could not read")
     parser.add_argument("--no-figures", action="store_true",
                         help="leave the figures out of the HTML (faster)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace an earlier run's outputs in the output folder (without "
+                        "it, only the default reports/ is replaced, with a note)")
 
 
 def add_parser(subparsers) -> None:
@@ -67,6 +73,8 @@ def command_line(args: argparse.Namespace) -> str:
         words += ["--fail-on", args.fail_on]
     if args.no_figures:
         words.append("--no-figures")
+    if getattr(args, "force", False):
+        words.append("--force")
     words += ["-o", str(args.output)]
     return " ".join(shlex.quote(w) for w in words)
 
@@ -77,6 +85,7 @@ def compare_options(args: argparse.Namespace) -> dict:
         "dbc": args.dbc, "channel_map": args.map, "scenario": args.scenario,
         "params": args.params, "tolerances": args.tolerances,
         "figures": not args.no_figures, "command": command_line(args),
+        "force": args.force,
     }
 
 
@@ -104,5 +113,5 @@ def run(args: argparse.Namespace) -> int:
     print(f"scenario: {result.scenario.get('name')} ({result.scenario_source})")
     t = result.timings
     print("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in t.items()))
-    print(f"verdict: {result.verdict}; report: {args.output / 'report.html'}")
+    print(f"verdict: {result.verdict_label}; report: {args.output / 'report.html'}")
     return CampaignResult([result]).exit_code(args.fail_on)

@@ -43,7 +43,8 @@ def run(args: argparse.Namespace) -> int:
     if args.jobs is not None and args.jobs < 1:
         raise InputError(None, f"--jobs must be at least 1, not {args.jobs}")
     campaign = run_campaign(args.inputs, args.output, jobs=args.jobs,
-                            scheduler=args.scheduler, options=compare_options(args))
+                            scheduler=args.scheduler, options=compare_options(args),
+                            force=args.force)
     for entry in campaign.entries:
         if isinstance(entry, FailedLog):
             # reader errors already begin with the file name
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{where}error: {entry.error}")
         else:
             n = entry.verdict_counts()
-            print(f"{entry.log}: {entry.verdict} ({len(entry.launches)} launch(es); "
+            print(f"{entry.log}: {entry.verdict_label} ({len(entry.launches)} launch(es); "
                   f"{n['pass']} pass, {n['warn']} warn, {n['fail']} fail)")
     print(f"{len(campaign.entries)} log(s) in {campaign.wall_time:.1f} s; index: "
           f"{args.output / 'index.html'}")

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from dctval.core.atomic import atomic_path
 from dctval.core.errors import InputError
 from dctval.core.progress import Progress
 from dctval.io.frames import FrameTable
@@ -226,8 +227,5 @@ def write_log(frames: FrameTable, path: str | PathLike[str], *,
     if len(frames) and np.any(np.diff(frames.timestamp) < 0):
         raise ValueError("frames must be sorted by timestamp")
     with Progress(len(frames), label=f"write {path.name}", enabled=progress) as bar:
-        try:
-            writer(frames, path, bar)
-        except BaseException:
-            path.unlink(missing_ok=True)  # no half-written log left behind
-            raise
+        with atomic_path(path) as tmp:  # no half-written log left behind, ever
+            writer(frames, tmp, bar)

@@ -11,17 +11,26 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-#: File names written by :func:`write_outputs`.
+#: File names written by :func:`write_outputs` (plus the completion marker
+#: :data:`dctval.core.atomic.MARKER`, written last).
 OUTPUTS = ("report.html", "report.json", "junit.xml", "summary.md")
 
 
-def write_outputs(result: Any, out_dir: str | PathLike[str], *, figures: bool = True
-                  ) -> dict[str, Path]:
+def write_outputs(result: Any, out_dir: str | PathLike[str], *, figures: bool = True,
+                  force: bool = False, default: bool | None = None) -> dict[str, Path]:
     """Write report.html, report.json, junit.xml and summary.md of ``result`` into ``out_dir``.
+
+    The four files are written into a staging folder next to ``out_dir``, then the marker
+    ``dctval-run.json``, then the staging folder replaces ``out_dir`` in one step
+    (:mod:`dctval.core.atomic`): a reader sees the previous complete set or the new one, and
+    a failure while writing leaves the previous set untouched. An earlier run in ``out_dir``
+    is replaced only with ``force`` or in the default folder (``default``, see
+    :func:`~dctval.core.atomic.plan_output_dir`, which raises ``InputError`` otherwise).
 
     Adds ``figures`` and ``write`` wall times [s] to ``result.timings`` (``write``: HTML,
     JUnit and Markdown; the JSON is written last and holds every timing). Returns the paths.
     """
+    from dctval.core.atomic import plan_output_dir, write_text
     from dctval.report.figures import launch_figures
     from dctval.report.html import write_html
     from dctval.report.json_report import write_json
@@ -29,16 +38,19 @@ def write_outputs(result: Any, out_dir: str | PathLike[str], *, figures: bool = 
     from dctval.report.markdown import result_markdown
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    plan = plan_output_dir(out, force=force, default=default)
     tic = time.perf_counter()
     figs = {c.index: launch_figures(c) for c in result.launches} if figures else {}
     result.timings["figures"] = time.perf_counter() - tic
-    tic = time.perf_counter()
-    paths = {name: out / name for name in OUTPUTS}
-    write_junit([result], paths["junit.xml"])
-    paths["summary.md"].write_text(result_markdown(result, "report.html"), encoding="utf-8")
-    write_html(result, paths["report.html"], figs)
-    result.timings["write"] = time.perf_counter() - tic
-    # last, so that report.json holds exactly what result.to_dict() returns from now on
-    write_json(result.to_dict(), paths["report.json"])
-    return paths
+    marker = {"kind": "compare", "dctval_version": result.provenance.get("dctval_version"),
+              "command": result.provenance.get("command"), "log": result.log,
+              "log_sha256": result.log_sha256, "verdict": result.verdict}
+    with plan.stage(marker) as staging:
+        tic = time.perf_counter()
+        write_junit([result], staging / "junit.xml")
+        write_text(staging / "summary.md", result_markdown(result, "report.html"))
+        write_html(result, staging / "report.html", figs)
+        result.timings["write"] = time.perf_counter() - tic
+        # last, so that report.json holds exactly what result.to_dict() returns from now on
+        write_json(result.to_dict(), staging / "report.json")
+    return {name: out / name for name in OUTPUTS}

@@ -161,5 +161,7 @@ def render_report(result: Any, figures: dict[int, dict[str, str]]) -> str:
 
 def write_html(result: Any, path: str | PathLike[str],
                figures: dict[int, dict[str, str]] | None = None) -> None:
-    """Write the report HTML."""
-    Path(path).write_text(render_report(result, figures or {}), encoding="utf-8")
+    """Write the report HTML (atomically, :mod:`dctval.core.atomic`)."""
+    from dctval.core.atomic import write_text
+
+    write_text(path, render_report(result, figures or {}))

@@ -10,16 +10,40 @@ from typing import Any
 from dctval.report.junit import FailedLog
 from dctval.validate.score import RATED
 
-_RANK = {"skip": 0, "pass": 1, "warn": 2, "fail": 3, "error": 4}
+_RANK = {"skip": 0, "pass": 1, "pass_incomplete": 2, "warn": 3, "fail": 4, "error": 5}
+
+
+def href(path: str) -> str:
+    """A relative link to ``path`` (POSIX, relative to the index), percent-encoded.
+
+    Every segment is encoded with nothing left safe, so no ``:`` survives: a log named
+    ``javascript:alert(1);x.blf`` links to ``javascript%3Aalert%281%29%3Bx_blf/…``, a
+    relative path, never a URL with a scheme.
+
+    Raises
+    ------
+    ValueError
+        ``path`` is absolute or climbs out of the folder (``..``): a report link is always
+        below the index.
+    """
+    from urllib.parse import quote
+
+    parts = path.split("/")
+    if not path or path.startswith("/") or "\\" in path or any(p in ("", ".", "..")
+                                                                for p in parts):
+        raise ValueError(f"report link must be a relative path below the index: {path!r}")
+    return "/".join(quote(part, safe="") for part in parts)
 
 
 def _row(result: Any, link: str | None) -> dict[str, Any]:
     if isinstance(result, FailedLog):
         return {"name": Path(result.log).name, "link": None, "verdict": "error",
+                "verdict_label": "error",
                 "scenario": "–", "source": "–", "launches": "–",
                 "counts": {"pass": "–", "warn": "–", "fail": "–", "skip": "–"},
                 "ratings": [{"text": "–", "grade": ""} for _ in RATED], "error": result.error}
-    return {"name": Path(result.log).name, "link": link, "verdict": result.verdict,
+    return {"name": Path(result.log).name, "link": href(link) if link else None,
+            "verdict": result.verdict, "verdict_label": result.verdict_label,
             "scenario": result.scenario.get("name", "?"), "source": result.scenario_source,
             "launches": len(result.launches), "counts": result.verdict_counts(),
             "ratings": [_worst_rating(result, q) for q in RATED],
@@ -53,5 +77,7 @@ def render_index(entries: list[tuple[Any, str | None]]) -> str:
 
 
 def write_index(entries: list[tuple[Any, str | None]], path: str | PathLike[str]) -> None:
-    """Write ``index.html``."""
-    Path(path).write_text(render_index(entries), encoding="utf-8")
+    """Write ``index.html`` (atomically, :mod:`dctval.core.atomic`)."""
+    from dctval.core.atomic import write_text
+
+    write_text(path, render_index(entries))

@@ -30,7 +30,8 @@ def jsonable(x: Any) -> Any:
 
 
 def write_json(data: dict[str, Any], path: str | PathLike[str]) -> None:
-    """Write ``data`` (e.g. ``CompareResult.to_dict()``) as indented JSON."""
-    with open(path, "w", encoding="utf-8") as fh:
-        json.dump(jsonable(data), fh, indent=1, ensure_ascii=False, allow_nan=False)
-        fh.write("\n")
+    """Write ``data`` (e.g. ``CompareResult.to_dict()``) as indented JSON, atomically."""
+    from dctval.core.atomic import write_text
+
+    write_text(path, json.dumps(jsonable(data), indent=1, ensure_ascii=False,
+                                allow_nan=False) + "\n")

@@ -17,6 +17,13 @@ read)::
 A ``warn`` verdict passes the testcase (JUnit has no warning) and is noted in its
 ``system-out`` and its ``verdict`` property; ``skip`` (value not available) is ``<skipped>``;
 a launch that could not be simulated, or a log that could not be read, is an ``<error>``.
+
+Every compared log also has the testcase ``data: completeness`` (property ``warnings``, the
+number of data warnings). It passes when the readers read the whole log; when they lost or
+doubted data (a truncated file, skipped containers, garbage lines, DLC mismatches: the log's
+``data_warnings``) it holds a ``<failure type="data_incomplete">`` listing them, so every CI
+viewer shows that the criteria were judged on incomplete data. The job's exit code still
+follows ``--fail-on``: ``fail`` passes a ``pass_incomplete`` log, ``warn`` fails it.
 """
 
 from __future__ import annotations
@@ -86,6 +93,7 @@ def _suite(result: Any) -> ET.Element:
                         "scenario_source": result.scenario_source,
                         "log_sha256": result.log_sha256 or "",
                         "dctval_version": result.provenance.get("dctval_version", "")})
+    _completeness_case(suite, classname, list(getattr(result, "data_warnings", [])))
     if not result.launches:
         case = _add_case(suite, "launches", classname)
         ET.SubElement(case, "failure", message="no launch detected in the log", type="fail")
@@ -118,6 +126,17 @@ def _suite(result: Any) -> ET.Element:
     return suite
 
 
+def _completeness_case(suite: ET.Element, classname: str, warnings: list[str]) -> None:
+    """The ``data: completeness`` testcase: a failure listing the data warnings, if any."""
+    case = _add_case(suite, "data: completeness", classname)
+    _properties(case, {"warnings": len(warnings)})
+    if warnings:
+        message = (f"data incomplete: {len(warnings)} data warning(s); the criteria were "
+                   f"judged on what could be read: {warnings[0]}")
+        fail = ET.SubElement(case, "failure", message=message, type="data_incomplete")
+        fail.text = "\n".join(warnings)
+
+
 def _count(suite: ET.Element, time: float) -> None:
     cases = suite.findall("testcase")
     suite.set("tests", str(len(cases)))
@@ -143,5 +162,8 @@ def junit_tree(results: list[Any]) -> ET.ElementTree:
 
 
 def write_junit(results: list[Any], path: str | PathLike[str]) -> None:
-    """Write ``junit.xml`` for one or more results."""
-    junit_tree(results).write(path, encoding="utf-8", xml_declaration=True)
+    """Write ``junit.xml`` for one or more results (atomically, :mod:`dctval.core.atomic`)."""
+    from dctval.core.atomic import atomic_path
+
+    with atomic_path(path) as tmp:
+        junit_tree(results).write(tmp, encoding="utf-8", xml_declaration=True)

@@ -7,10 +7,55 @@ import math
 from pathlib import Path
 from typing import Any
 
+from dctval.report.index import href
 from dctval.report.junit import FailedLog
 from dctval.validate.score import format_value
 
-_ICON = {"pass": "✅ pass", "warn": "⚠️ warn", "fail": "❌ fail", "skip": "➖ skip"}
+_ICON = {"pass": "✅ pass", "pass_incomplete": "⚠️ pass, data incomplete", "warn": "⚠️ warn",
+         "fail": "❌ fail", "skip": "➖ skip"}
+
+
+def _verdict(result: Any) -> str:
+    """The log's verdict with its icon, saying when the data was incomplete."""
+    if result.verdict == "pass_incomplete" or result.data_complete:
+        return _ICON[result.verdict]
+    return f"{_ICON[result.verdict]}, data incomplete"
+
+
+#: Characters with a meaning in (GitHub / GitLab) Markdown inline text, backslash-escaped.
+#: (``(`` ``)`` ``!`` make links and images only after ``]`` / before ``[``, both escaped.)
+_MD_SPECIAL = set("\\`*[]|~")
+#: HTML characters, written as entities (Markdown passes raw HTML through).
+_HTML = {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;"}
+
+
+def md_text(text: str) -> str:
+    """``text`` (a file name, an error message) as literal Markdown text on one line.
+
+    Raw HTML (``<svg onload=…>``) becomes entities, Markdown syntax is backslash-escaped
+    (``_`` only where it could start or end emphasis: ``launch_road_b`` stays as it is) and
+    line breaks become spaces, so a hostile file name shows as itself and does nothing.
+    """
+    text = str(text)
+    out = []
+    for k, ch in enumerate(text):
+        if ch in _HTML:
+            out.append(_HTML[ch])
+        elif ch in _MD_SPECIAL:
+            out.append("\\" + ch)
+        elif ch == "_" and not (0 < k < len(text) - 1 and text[k - 1].isalnum()
+                                and text[k + 1].isalnum()):
+            out.append("\\_")
+        elif ch in "\r\n":
+            out.append(" ")
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
+def _title(name: str, link: str | None) -> str:
+    """The log's name, linked (percent-encoded relative link) when it has a report."""
+    return f"[{md_text(name)}]({href(link)})" if link else md_text(name)
 
 
 def _f(x: Any, digits: int = 3) -> str:
@@ -22,22 +67,21 @@ def _f(x: Any, digits: int = 3) -> str:
 def result_markdown(result: Any, link: str | None = None, level: int = 2) -> str:
     """Markdown for one comparison: verdict, ISO 18571 ratings, non-passing criteria."""
     h = "#" * level
-    name = Path(result.log).name
-    title = f"[{name}]({link})" if link else name
+    title = _title(Path(result.log).name, link)
     if isinstance(result, FailedLog):
-        return f"{h} {title}: ❌ error\n\n`{result.error}`\n"
-    lines = [f"{h} {title}: {_ICON[result.verdict]}", "",
-             f"Scenario **{result.scenario.get('name', '?')}** ({result.scenario_source}); "
-             f"{len(result.launches)} launch(es).", ""]
+        return f"{h} {title}: ❌ error\n\n{md_text(result.error)}\n"
+    lines = [f"{h} {title}: {_verdict(result)}", "",
+             f"Scenario **{md_text(result.scenario.get('name', '?'))}** "
+             f"({md_text(result.scenario_source)}); {len(result.launches)} launch(es).", ""]
     for note in result.scenario_notes:
-        lines.append(f"- {note}")
+        lines.append(f"- {md_text(note)}")
     if result.scenario_notes:
         lines.append("")
     for launch in result.launches:
         lines.append(f"**Launch {launch.index + 1}** ({_ICON[launch.verdict]})")
         lines.append("")
         if launch.error:
-            lines.append(f"error: `{launch.error}`")
+            lines.append(f"error: {md_text(launch.error)}")
             lines.append("")
             continue
         lines.append("| signal | R | grade | Z | E_P | E_M | E_S |")
@@ -56,7 +100,7 @@ def result_markdown(result: Any, link: str | None = None, level: int = 2) -> str
         if bad:
             lines.append("")
     for note in result.notes:
-        lines.append(f"> {note}")
+        lines.append(f"> {md_text(note)}")
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -66,13 +110,12 @@ def campaign_markdown(entries: list[tuple[Any, str | None]]) -> str:
              "| log | verdict | scenario | launches | pass | warn | fail | skip |",
              "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |"]
     for result, link in entries:
-        name = Path(result.log).name
-        cell = f"[{name}]({link})" if link else name
+        cell = _title(Path(result.log).name, link)
         if isinstance(result, FailedLog):
             lines.append(f"| {cell} | ❌ error | – | – | – | – | – | – |")
             continue
         n = result.verdict_counts()
-        lines.append(f"| {cell} | {_ICON[result.verdict]} | {result.scenario.get('name', '?')}"
+        lines.append(f"| {cell} | {_verdict(result)} | {md_text(result.scenario.get('name', '?'))}"
                      f" | {len(result.launches)} | {n['pass']} | {n['warn']} | {n['fail']} | "
                      f"{n['skip']} |")
     lines.append("")

@@ -11,8 +11,13 @@ from typing import Any
 from dctval.validate.align import AlignedLaunch
 from dctval.validate.score import Criterion, LaunchScores
 
-#: Verdict order, worst last.
+#: Verdict order of the criteria, worst last.
 _RANK = {"skip": 0, "pass": 1, "warn": 2, "fail": 3}
+#: Verdicts of a whole log, worst last: ``pass_incomplete`` is a log whose criteria all pass
+#: but whose data a reader could not read completely (``CompareResult.data_warnings``).
+LOG_VERDICTS = ("skip", "pass", "pass_incomplete", "warn", "fail")
+#: How each log verdict reads in a summary.
+VERDICT_LABELS = {"pass_incomplete": "pass, data incomplete"}
 
 
 @dataclass
@@ -120,6 +125,11 @@ class CompareResult:
         Wall time per stage [s]: decode, detect, scenario, simulate, score, figures, write.
     notes
         Anything the reader should know (launches that could not be compared …).
+    data_warnings
+        What the readers lost or found doubtful in the log
+        (:func:`dctval.io.data_warnings.data_warnings`, one line each). Any of them turns a
+        passing log into ``pass_incomplete``: the criteria passed on data that is not all
+        of the test.
     """
 
     log: str
@@ -137,6 +147,7 @@ class CompareResult:
     provenance: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    data_warnings: list[str] = field(default_factory=list)
 
     @property
     def criteria(self) -> list[Criterion]:
@@ -144,12 +155,36 @@ class CompareResult:
         return [c for launch in self.launches for c in launch.scores.criteria]
 
     @property
-    def verdict(self) -> str:
+    def criteria_verdict(self) -> str:
         """Worst verdict over all launches; ``"fail"`` when no launch could be compared."""
         if not self.launches:
             return "fail"
         worst = max(_RANK[launch.verdict] for launch in self.launches)
         return next(k for k, v in _RANK.items() if v == worst)
+
+    @property
+    def data_complete(self) -> bool:
+        """Whether the readers read the whole log without loss or doubt."""
+        return not self.data_warnings
+
+    @property
+    def verdict(self) -> str:
+        """The log's verdict (one of :data:`LOG_VERDICTS`): :attr:`criteria_verdict`, except
+        that passing criteria on incomplete data give ``"pass_incomplete"``, never ``"pass"``.
+        """
+        worst = self.criteria_verdict
+        if worst == "pass" and not self.data_complete:
+            return "pass_incomplete"
+        return worst
+
+    @property
+    def verdict_label(self) -> str:
+        """The verdict as a summary prints it: ``"pass"``, ``"pass, data incomplete"``,
+        ``"warn, data incomplete"`` …"""
+        verdict = self.verdict
+        if verdict in VERDICT_LABELS:
+            return VERDICT_LABELS[verdict]
+        return verdict if self.data_complete else f"{verdict}, data incomplete"
 
     def verdict_counts(self) -> dict[str, int]:
         """How many criteria pass, warn, fail or were skipped; errors count launches."""
@@ -167,7 +202,9 @@ class CompareResult:
             "scenario_source": self.scenario_source, "scenario_notes": self.scenario_notes,
             "scenario_evidence": self.scenario_evidence,
             "params_source": self.params_source, "params": self.params,
-            "verdict": self.verdict, "verdict_counts": self.verdict_counts(),
+            "verdict": self.verdict, "verdict_label": self.verdict_label,
+            "criteria_verdict": self.criteria_verdict, "data_complete": self.data_complete,
+            "data_warnings": self.data_warnings, "verdict_counts": self.verdict_counts(),
             "launches": [launch.to_dict() for launch in self.launches],
             "counts": self.counts, "provenance": self.provenance, "timings": self.timings,
             "notes": self.notes,

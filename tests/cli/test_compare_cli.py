@@ -144,6 +144,7 @@ def test_compare_on_the_bundled_sample_log(tmp_path):
     # one testcase per criterion of the launch, each named after it
     cases = ET.parse(out / "junit.xml").getroot().findall("./testsuite/testcase")
     keys = [c["key"] for c in data["launches"][0]["criteria"]]
-    assert [c.get("name") for c in cases] == [f"launch 1: {k}" for k in keys]
+    assert [c.get("name") for c in cases] == (["data: completeness"]
+                                              + [f"launch 1: {k}" for k in keys])
     summary = (out / "summary.md").read_text(encoding="utf-8")
     assert "launch_road_b.blf" in summary and "road-B" in summary

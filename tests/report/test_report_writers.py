@@ -104,7 +104,10 @@ def test_junit_validates_and_has_one_case_per_launch_and_criterion(written):
     validate_junit(root)
     cases = root.findall("./testsuite/testcase")
     n_criteria = len(result.launches[0].scores.criteria)
-    assert len(cases) == n_criteria + 1  # + the launch that could not be simulated
+    # + the launch that could not be simulated + "data: completeness" (passing: no warnings)
+    assert len(cases) == n_criteria + 2
+    completeness = [c for c in cases if c.get("name") == "data: completeness"]
+    assert len(completeness) == 1 and completeness[0].find("failure") is None
     by_name = {c.get("name"): c for c in cases}
     sw = by_name["launch 1: kpi.slip_work_rel"]
     props = {p.get("name"): p.get("value") for p in sw.iter("property")}
