@@ -15,6 +15,7 @@ from typing import Any
 
 from dctval.core.errors import InputError
 from dctval.core.tomlfile import read_toml
+from dctval.model.param_ranges import check_table
 from dctval.model.params import (
     DEFAULT_PRESET,
     BodyParams,
@@ -109,7 +110,9 @@ def _build(cls: type, table: dict[str, Any], base: Any, prefix: str, path: str |
 
 
 def _check(obj: Any, prefix: str, path: str | None) -> None:
-    """Cross-field checks that one key alone cannot express."""
+    """Each key's physical range (:mod:`dctval.model.param_ranges`), then the cross-field
+    checks that one key alone cannot express."""
+    check_table(obj, prefix, path)
     if isinstance(obj, EngineParams):
         n = len(obj.map_speed)
         if n < 2 or len(obj.full_load_torque) != n or len(obj.drag_torque) != n:
@@ -249,7 +252,9 @@ def load_params(path: str | PathLike[str] | None = None, *,
     Raises
     ------
     InputError
-        Unknown table or key, wrong type or shape, negative stiffness/mass/damping, a missing
-        table or key in a preset; the message names the file and the key.
+        Unknown table or key, wrong type or shape, a value outside its physical range
+        (:data:`dctval.model.param_ranges.RANGES`: a zero mass, inertia, friction
+        coefficient, stiffness or step, an absurd size), a missing table or key in a
+        preset; the message names the file and the key.
     """
     return load_params_toml(path, preset=preset)
