@@ -134,6 +134,9 @@ def _check_field(key: str, value: Any, path: str | None = None,
     elif key in ("name", "description"):
         if not isinstance(value, str):
             raise InputError(path, f"{key} must be a string, got {value!r}", position)
+        if key == "name" and not value.strip():
+            raise InputError(path, "name must not be empty (leave it out to name the "
+                             "scenario after the file)", position)
 
 
 def _entry(description: str, **settings: Any) -> tuple[dict[str, Any], str]:
@@ -301,6 +304,11 @@ def _read_scenario_file(path: str | PathLike[str]) -> tuple[str, dict[str, Any],
     else:
         table = data
         prefix = ""
+    if not table:
+        raise InputError(path, "the scenario file sets nothing: give names = [...] of named "
+                         "scenarios and/or road_class, surface, grade, ramp_start, seed "
+                         "(dctval scenarios lists the names)",
+                         "key scenario" if prefix else None)
     allowed = set(_FIELDS) | {"names"}
     for key, value in table.items():
         where = f"key {prefix}{key}" + _at(text, key)
@@ -317,6 +325,9 @@ def _read_scenario_file(path: str | PathLike[str]) -> tuple[str, dict[str, Any],
         raise InputError(path, "names must be a list of scenario names", where)
     if any(n.endswith(".toml") for n in names):
         raise InputError(path, "names must name built-in scenarios, not files", where)
+    if not names and not any(key in table for key in _SETTINGS):
+        raise InputError(path, "the scenario file sets no scenario: names is empty and none "
+                         f"of {', '.join(_SETTINGS)} is given", where)
     settings: dict[str, Any] = {}
     descriptions: list[str] = []
     if names:

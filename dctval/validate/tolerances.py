@@ -115,9 +115,14 @@ def _parse(data: dict, source: str | None, known: dict[str, Tolerance] | None
             for field in ("pass", "warn"):
                 if field in entry:
                     v = entry[field]
-                    if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
-                        raise InputError(source, f"{field} must be a non-negative number",
-                                         f"key {key}.{field}")
+                    # NaN passes a `v < 0` test and then fails every comparison: refuse it
+                    if (isinstance(v, bool) or not isinstance(v, (int, float))
+                            or not math.isfinite(v) or v < 0):
+                        raise InputError(source, f"{field} must be a finite non-negative "
+                                         f"number, got {v!r}", f"key {key}.{field}")
+                    if mode == "min" and v > 1.0:
+                        raise InputError(source, f"{field} = {v!r} is no ISO/TS 18571 rating: "
+                                         "ratings lie within 0 … 1", f"key {key}.{field}")
                     values[field] = float(v)
                 elif base is not None:
                     values[field] = base.pass_limit if field == "pass" else base.warn_limit
@@ -144,7 +149,9 @@ def load_tolerances(path: str | PathLike[str] | None = None) -> dict[str, Tolera
     Raises
     ------
     InputError
-        The file is missing, not TOML, or names an unknown criterion or field.
+        The file is missing, not TOML, sets no criterion, names an unknown criterion or
+        field, or holds a limit that is not a finite non-negative number (an ISO/TS 18571
+        rating limit outside 0 … 1, thresholds out of order).
     """
     tolerances = default_tolerances()
     if path is None:
@@ -152,5 +159,10 @@ def load_tolerances(path: str | PathLike[str] | None = None) -> dict[str, Tolera
     from dctval.core.tomlfile import read_toml
 
     data = read_toml(path, "tolerance")
+    if not any(isinstance(t, dict) and t for t in data.values()) and not any(
+            not isinstance(t, dict) for t in data.values()):
+        raise InputError(path, "the tolerance file sets no criterion (e.g. [kpi] "
+                         "starting_time_abs = { pass = 0.25, warn = 0.5 }); leave out "
+                         "--tolerances to use the defaults")
     tolerances.update(_parse(data, str(path), tolerances))
     return tolerances

@@ -29,7 +29,8 @@ def write_tolerances(path: Path, iso: str) -> Path:
     """A tolerance file overriding every criterion.
 
     ``iso="pass"``: every limit unreachable to miss (all pass); ``iso="warn"``: KPIs and
-    spectra pass, the ISO 18571 ratings can only warn (pass limit above 1, warn limit 0).
+    spectra pass, the ISO 18571 ratings warn (pass limit 1, the perfect rating no real
+    comparison reaches; warn limit 0).
     """
     from dctval.validate.tolerances import default_tolerances
 
@@ -37,7 +38,7 @@ def write_tolerances(path: Path, iso: str) -> Path:
     for key, tol in default_tolerances().items():
         group, _, name = key.partition(".")
         if tol.mode == "min":
-            limits = "pass = 0.0, warn = 0.0" if iso == "pass" else "pass = 1.5, warn = 0.0"
+            limits = "pass = 0.0, warn = 0.0" if iso == "pass" else "pass = 1.0, warn = 0.0"
         else:
             limits = "pass = 1e9, warn = 1e9"
         groups.setdefault(group, []).append(f"{name} = {{ {limits} }}")
