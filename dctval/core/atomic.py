@@ -44,7 +44,7 @@ from typing import Any
 from dctval.core.errors import InputError
 
 __all__ = ["MARKER", "DEFAULT_OUTPUT_DIR", "OutputPlan", "atomic_path", "is_dctval_dir",
-           "plan_output_dir", "write_bytes", "write_text"]
+           "plan_output_dir", "target_of", "write_bytes", "write_text"]
 
 #: The completion marker of an output set, written last.
 MARKER = "dctval-run.json"
@@ -88,6 +88,16 @@ def atomic_path(path: str | PathLike[str], *, durable: bool = True) -> Iterator[
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def target_of(tmp: str | PathLike[str]) -> Path:
+    """The path an :func:`atomic_path` temporary will become (``tmp`` itself when it is none):
+    for writers that record their own file name inside the file (PEAK TRC headers)."""
+    tmp = Path(tmp)
+    m = re.fullmatch(r"\.(?P<name>.+)\.\d+-[0-9a-f]+\.partial(?:\.[^.]*)?", tmp.name)
+    if m and (not tmp.suffix or m.group("name").endswith(tmp.suffix)):
+        return tmp.with_name(m.group("name"))
+    return tmp
 
 
 def write_bytes(path: str | PathLike[str], data: bytes, *, durable: bool = True) -> None:

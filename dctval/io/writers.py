@@ -15,6 +15,7 @@ frame times (when they are POSIX times after 1990) and each object with its offs
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from datetime import UTC, datetime
 from os import PathLike
@@ -23,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from dctval.core.atomic import atomic_path
+from dctval.core.atomic import atomic_path, target_of
 from dctval.core.errors import InputError
 from dctval.core.progress import Progress
 from dctval.io.frames import FrameTable
@@ -180,6 +181,8 @@ def _simple(cls_name: str) -> Callable[[FrameTable, Path, Progress | None], None
         import can
 
         writer = getattr(can, cls_name)(path)
+        if hasattr(writer, "filepath"):     # TRC names its file in the header: the real name
+            writer.filepath = os.path.abspath(target_of(path))
         try:
             for msg in _messages(frames, progress):
                 writer.on_message_received(msg)

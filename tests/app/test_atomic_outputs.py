@@ -206,3 +206,21 @@ def test_a_failed_log_export_keeps_the_previous_log(tmp_path, monkeypatch):
         writers.write_log(frames, target)
     assert target.read_bytes() == b"previous complete log"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sim.blf"]
+
+
+def test_a_trc_log_names_its_real_path_not_the_temporary(tmp_path):
+    import numpy as np
+
+    from dctval.io.frames import FrameTable
+    from dctval.io.writers import write_log
+
+    frames = FrameTable.empty(2)
+    frames.timestamp[:] = [1718184600.0, 1718184600.01]
+    frames.arbitration_id[:] = 0x100
+    frames.dlc[:] = 8
+    frames.data[:, :8] = np.arange(8, dtype=np.uint8)
+    target = tmp_path / "sim.trc"
+    write_log(frames, target)
+    header = target.read_text(encoding="latin-1").splitlines()[:6]
+    assert any(line.strip(";").strip() == str(target) for line in header), header
+    assert ".partial" not in target.read_text(encoding="latin-1")
