@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from dctval.report.junit import FailedLog
+from dctval.validate.results import VERDICT_LABELS
 from dctval.validate.score import RATED
 
 _RANK = {"skip": 0, "pass": 1, "pass_incomplete": 2, "warn": 3, "fail": 4, "error": 5}
@@ -66,11 +67,13 @@ def render_index(entries: list[tuple[Any, str | None]]) -> str:
     from dctval.report.html import _environment
 
     rows = [_row(r, link) for r, link in entries]
-    worst = max((_RANK[row["verdict"]] for row in rows), default=3)
+    worst = max((_RANK[row["verdict"]] for row in rows), default=_RANK["fail"])
     verdict = next(k for k, v in _RANK.items() if v == worst)
     n_error = sum(1 for r, _ in entries if isinstance(r, FailedLog))
     return _environment().get_template("index.html.j2").render(
-        rows=rows, verdict=verdict, rated=[label for label, _ in RATED.values()],
+        rows=rows, verdict=verdict,
+        verdict_label=VERDICT_LABELS.get(verdict, verdict),
+        rated=[label for label, _ in RATED.values()],
         n_ok=len(rows) - n_error, n_error=n_error,
         version=__version__,
         created=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"))

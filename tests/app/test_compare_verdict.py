@@ -89,6 +89,8 @@ def test_a_campaign_with_a_truncated_log(logs, tmp_path, capsys):
               "--jobs", "1"]
     code, out = run(["report", str(logs["cut"]), *common, "-o", str(tmp_path / "r")], capsys)
     assert code == 0 and "launch_cut.blf: pass, data incomplete" in out
+    assert "Validation campaign <span class=\"badge pass_incomplete\">pass, data incomplete" in (
+        (tmp_path / "r" / "index.html").read_text(encoding="utf-8"))
     index = (tmp_path / "r" / "index.html").read_text(encoding="utf-8")
     assert 'class="pass_incomplete">pass, data incomplete</td>' in index
     code, _ = run(["report", str(logs["cut"]), *common, "--fail-on", "warn", "-o",
