@@ -224,3 +224,57 @@ def test_a_trc_log_names_its_real_path_not_the_temporary(tmp_path):
     header = target.read_text(encoding="latin-1").splitlines()[:6]
     assert any(line.strip(";").strip() == str(target) for line in header), header
     assert ".partial" not in target.read_text(encoding="latin-1")
+
+
+def failing_worker(log: str, out_dir: str, options: dict) -> object:
+    """A campaign worker that reports every log as unreadable, and is "killed" (raises
+    KeyboardInterrupt) at a log named ``*kill*``."""
+    from dctval.report.junit import FailedLog
+
+    if "kill" in Path(log).name:
+        raise KeyboardInterrupt("killed mid-campaign")
+    return FailedLog(log, f"{log}: {options['tag']}")
+
+
+def test_a_campaign_killed_midway_leaves_the_previous_campaign_untouched(tmp_path):
+    from dctval.app.campaign import run_campaign
+
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    for name in ("a.blf", "b.blf"):
+        (logs / name).write_bytes(b"x")
+    out = tmp_path / "reports_ci"
+    run_campaign([logs], out, jobs=1, worker=failing_worker, options={"tag": "first run"})
+    before = snapshot(out)
+    assert {"index.html", "junit.xml", "summary.md", MARKER} <= set(before)
+    assert json.loads(before[MARKER])["kind"] == "campaign"
+    (logs / "c_kill.blf").write_bytes(b"x")
+    with pytest.raises(KeyboardInterrupt):
+        run_campaign([logs], out, jobs=1, worker=failing_worker, force=True,
+                     options={"tag": "second run"})
+    assert snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["logs", "reports_ci"]
+    # without --force the earlier campaign is not replaced; with it, it is, whole
+    (logs / "c_kill.blf").unlink()
+    with pytest.raises(InputError, match="earlier dctval run"):
+        run_campaign([logs], out, jobs=1, worker=failing_worker, options={"tag": "third"})
+    run_campaign([logs], out, jobs=1, worker=failing_worker, force=True,
+                 options={"tag": "third run"})
+    assert b"third run" in (out / "junit.xml").read_bytes()
+    assert b"first run" not in b"".join(snapshot(out).values())
+
+
+def test_cli_report_refuses_to_overwrite_without_force(tmp_path, capsys):
+    from dctval.cli import main
+
+    log = tmp_path / "broken.blf"
+    log.write_bytes(b"this is not a BLF file\x00" * 40)
+    out = tmp_path / "out"
+    args = ["report", str(log), "--jobs", "1", "--fail-on", "never", "-o", str(out)]
+    assert main(args) == 0
+    capsys.readouterr()
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {out}: holds the outputs of an earlier dctval run")
+    assert "--force" in err
+    assert main([*args, "--force"]) == 0
