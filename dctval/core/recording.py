@@ -12,11 +12,11 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from os import PathLike
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from dctval.core.atomic import atomic_path
 from dctval.core.channels import QUANTITIES, ChannelMap, to_si
 from dctval.core.errors import DctvalError, InputError
 
@@ -302,7 +302,8 @@ class Recording:
     def to_csv(self, path: str | PathLike[str], rate: float | None = None, si: bool = True) -> None:
         """Write a CSV with a ``time [s]`` column and one ``name [unit]`` column per signal."""
         frame = self.to_dataframe(rate=rate, si=si).rename(columns=self._columns(si))
-        frame.to_csv(path, float_format="%.9g")
+        with atomic_path(path) as tmp:
+            frame.to_csv(tmp, float_format="%.9g")
 
     def to_parquet(self, path: str | PathLike[str], rate: float | None = None,
                    si: bool = True) -> None:
@@ -314,7 +315,8 @@ class Recording:
                 "Parquet export needs pyarrow: pip install 'dctval[parquet]'"
             ) from None
         frame = self.to_dataframe(rate=rate, si=si).rename(columns=self._columns(si))
-        frame.reset_index().to_parquet(path, index=False)
+        with atomic_path(path) as tmp:
+            frame.reset_index().to_parquet(tmp, index=False)
 
     def to_mf4(self, path: str | PathLike[str], si: bool = True) -> None:
         """Write an MDF 4 file, one channel group per time base (needs asammdf)."""
@@ -334,7 +336,8 @@ class Recording:
             )
         for sigs in groups.values():
             mdf.append(sigs)
-        mdf.save(Path(path), overwrite=True)
+        with atomic_path(path) as tmp:
+            mdf.save(tmp, overwrite=True)
         mdf.close()
 
     def __repr__(self) -> str:

@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from dctval.core.atomic import atomic_path
+
 if TYPE_CHECKING:
     from dctval.validate.diagnosis_results import Diagnosis, SignalSpectrum
 
@@ -62,7 +64,8 @@ def plot_spectrum(spectrum: SignalSpectrum, path: str | PathLike[str], title: st
     ax.grid(alpha=0.3)
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:      # the format follows the suffix, which tmp keeps
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path
 
@@ -103,7 +106,8 @@ def plot_spectrogram(f: np.ndarray, t: np.ndarray, amplitude: np.ndarray,
     ax.set_title(title)
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:      # the format follows the suffix, which tmp keeps
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path
 

@@ -137,7 +137,8 @@ def write_study(result: StudyResult, out_dir: str | PathLike[str]) -> tuple[Path
     out.mkdir(parents=True, exist_ok=True)
     html_path = out / "study.html"
     json_path = out / "study.json"
-    html_path.write_text(render_study_html(result), encoding="utf-8")
-    json_path.write_text(json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n",
-                         encoding="utf-8")
+    from dctval.core.atomic import write_text
+
+    write_text(html_path, render_study_html(result))
+    write_text(json_path, json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n")
     return html_path, json_path

@@ -278,3 +278,26 @@ def test_cli_report_refuses_to_overwrite_without_force(tmp_path, capsys):
     assert err.startswith(f"error: {out}: holds the outputs of an earlier dctval run")
     assert "--force" in err
     assert main([*args, "--force"]) == 0
+
+
+def test_a_failed_signal_export_keeps_the_previous_file(tmp_path, monkeypatch):
+    import numpy as np
+    import pandas as pd
+
+    from dctval.core.recording import Recording, Signal
+
+    rec = Recording([Signal("engine_speed", np.arange(3.0), np.ones(3), "rad/s")])
+    target = tmp_path / "signals.csv"
+    rec.to_csv(target)
+    before = target.read_bytes()
+    assert before.startswith(b"time [s],engine_speed [rad/s]")
+
+    def torn(self, path, **kwargs):
+        Path(path).write_text("time [s],eng", encoding="utf-8")
+        raise OSError("killed")
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", torn)
+    with pytest.raises(OSError, match="killed"):
+        rec.to_csv(target)
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["signals.csv"]
