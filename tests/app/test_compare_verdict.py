@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "report"))
+from junit_schema import validate_junit  # noqa: E402
 from model_log import write_model_launch_log, write_tolerances  # noqa: E402
 
 from dctval.cli import main  # noqa: E402
@@ -67,6 +68,7 @@ def test_a_truncated_launch_log_is_never_a_plain_pass(logs, tmp_path, capsys):
     html = (tmp_path / "c" / "report.html").read_text(encoding="utf-8")
     h1 = re.search(r"<h1>(.*?)</h1>", html, re.S).group(1)
     assert 'class="badge pass_incomplete">pass, data incomplete</span>' in h1
+    validate_junit(ET.parse(tmp_path / "c" / "junit.xml").getroot())
     case = _completeness(tmp_path / "c" / "junit.xml")
     failure = case.find("failure")
     assert failure is not None and failure.get("type") == "data_incomplete"
