@@ -15,6 +15,7 @@ frame times (when they are POSIX times after 1990) and each object with its offs
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from datetime import UTC, datetime
 from os import PathLike
@@ -23,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from dctval.core.atomic import atomic_path, target_of
 from dctval.core.errors import InputError
 from dctval.core.progress import Progress
 from dctval.io.frames import FrameTable
@@ -179,6 +181,8 @@ def _simple(cls_name: str) -> Callable[[FrameTable, Path, Progress | None], None
         import can
 
         writer = getattr(can, cls_name)(path)
+        if hasattr(writer, "filepath"):     # TRC names its file in the header: the real name
+            writer.filepath = os.path.abspath(target_of(path))
         try:
             for msg in _messages(frames, progress):
                 writer.on_message_received(msg)
@@ -226,11 +230,8 @@ def write_log(frames: FrameTable, path: str | PathLike[str], *,
     if len(frames) and np.any(np.diff(frames.timestamp) < 0):
         raise ValueError("frames must be sorted by timestamp")
     with Progress(len(frames), label=f"write {path.name}", enabled=progress) as bar:
-        try:
-            writer(frames, path, bar)
-        except BaseException:
-            path.unlink(missing_ok=True)  # no half-written log left behind
-            raise
+        with atomic_path(path) as tmp:  # no half-written log left behind, ever
+            writer(frames, tmp, bar)
 
 
 # -- exports of decoded recordings -------------------------------------------------------------
@@ -321,17 +322,6 @@ def _replace(sig: Any, **changes: Any) -> Any:
     return dataclasses.replace(sig, **changes)
 
 
-def _temp_beside(path: Path) -> Path:
-    """A temporary file in ``path``'s folder with the same suffix (renamed over it at the end)."""
-    import os
-    import tempfile
-
-    fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}",
-                                dir=path.parent)
-    os.close(fd)
-    return Path(name)
-
-
 def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None = None) -> Path:
     """Write a decoded :class:`~dctval.core.recording.Recording` as CSV, Parquet or MF4.
 
@@ -358,7 +348,6 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
     Path
         The written file.
     """
-    import os
 
     path = check_export_path(path)
     start = float(rec.metadata.start_time)
@@ -368,8 +357,7 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
             "start_time_utc": _utc(start) if clock == "POSIX" else None,
             "time": "seconds relative to start_time", "source_file": rec.metadata.source_file,
             "sha256": rec.metadata.sha256}
-    tmp = _temp_beside(path)
-    try:
+    with atomic_path(path) as tmp:
         suffix = path.suffix.lower()
         if suffix == ".mf4":
             _export_mf4(signals, tmp, start, meta)
@@ -384,9 +372,6 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
                     frame.to_csv(fh)
             else:
                 _export_parquet(frame, tmp, meta)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path
 
 
