@@ -29,7 +29,7 @@ from dctval.validate.results import CompareResult, LaunchComparison
 from dctval.validate.score import score_launch
 
 __all__ = ["CompareResult", "LaunchComparison", "compare_launch", "compare_log",
-           "choose_scenario", "sidecar_path", "sha256_file"]
+           "choose_scenario", "sidecar_path", "sha256_file", "params_file_provenance"]
 
 #: Standstill simulated before the measured onset [s]. The replay starts from the static
 #: equilibrium, without the idle's vibration on the mounts; this is long enough for that
@@ -47,6 +47,17 @@ def sha256_file(path: str | PathLike[str]) -> str:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+def params_file_provenance(path: Path) -> dict[str, Any]:
+    """Path, SHA-256 and the leading comment lines of a ``--params`` file (``dctval calibrate``
+    and ``dctval vehicle`` write where the values came from there)."""
+    comments = []
+    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+        if not line.startswith("#"):
+            break
+        comments.append(line[1:].strip())
+    return {"path": str(path), "sha256": sha256_file(path), "comments": comments}
 
 
 def sidecar_path(log_path: Path) -> Path | None:
@@ -285,6 +296,8 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     timings["detect"] = time.perf_counter() - tic
     tic = time.perf_counter()
     vehicle, result.params_source = _params(params)
+    if isinstance(params, (str, PathLike)):
+        result.provenance["params_file"] = params_file_provenance(Path(params))
     chosen, source, notes = choose_scenario(rec, launches, log_path, scenario, params=vehicle,
                                             evidence=result.scenario_evidence)
     if given_source is not None:

@@ -13,7 +13,8 @@ import sys
 from importlib import import_module
 
 #: Subcommand modules under ``dctval.cli``, in the order ``--help`` lists them.
-SUBCOMMANDS = ["decode", "simulate", "scenarios", "diagnose", "compare", "report", "study"]
+SUBCOMMANDS = ["decode", "simulate", "scenarios", "diagnose", "compare", "report", "study",
+               "calibrate", "vehicle"]
 
 
 def build_parser() -> argparse.ArgumentParser:
