@@ -180,8 +180,11 @@ def library_versions() -> dict[str, str]:
     return {package: version(package) for package in LIBRARIES}
 
 
-def write_manifest(out_dir: Path, seed: int, duration: float) -> None:
-    """``MANIFEST.json``: source fingerprint, library versions, SHA-256 of every sample."""
+def write_manifest(out_dir: Path, seed: int, duration: float,
+                   factors: dict[str, dict[str, float]] | None = None) -> None:
+    """``MANIFEST.json``: source fingerprint, library versions, SHA-256 of every sample, and
+    the parameter factors the virtual vehicle drew for each sample (stem → parameter path →
+    factor; the known answers of ``dctval calibrate``)."""
     import hashlib
     import json
 
@@ -190,6 +193,7 @@ def write_manifest(out_dir: Path, seed: int, duration: float) -> None:
         "seed": seed, "duration": duration, "sources": source_fingerprint(),
         "libraries": library_versions(),
         "files": {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in files},
+        "factors": factors or {},
     }
     (out_dir / "MANIFEST.json").write_text(json.dumps(manifest, indent=2) + "\n")
 
@@ -297,9 +301,11 @@ def main(argv: list[str] | None = None) -> int:
     if not chosen:
         parser.error(f"no sample matches {args.only}; samples: "
                      + ", ".join(s.stem for s in SAMPLES))
+    factors = {}
     for index, sample in chosen:
         t0 = time.monotonic()
         summary = generate(sample, index, args.out, seed=args.seed, duration=args.duration)
+        factors[sample.stem] = summary["factors"]
         print(f"{summary['stem']}: {summary['frames']} frames over {summary['span']:.2f} s, "
               f"{', '.join(summary['files'])} ({time.monotonic() - t0:.1f} s)")
         print("  messages: " + ", ".join(f"{k} {v}" for k, v in summary["messages"].items()))
@@ -308,7 +314,7 @@ def main(argv: list[str] | None = None) -> int:
               + ", ".join(f"{k} {v:+.4f}" for k, v in summary["bias"].items()))
     if len(chosen) == len(SAMPLES) and (args.out / "README.md").is_file():
         update_readme(args.out)
-        write_manifest(args.out, args.seed, args.duration)
+        write_manifest(args.out, args.seed, args.duration, factors)
         print(f"updated the table of {args.out / 'README.md'} and MANIFEST.json")
     return 0
 

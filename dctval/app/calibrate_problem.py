@@ -14,7 +14,8 @@ that the simulated onset is not re-detected: a replay starts at the log time ``t
 log's onset maps to ``onset − t0`` in the simulation's clock. That keeps the residuals a
 smooth function of the parameters (a re-detected onset jumps by one sample at a time).
 
-The residual of quantity ``q`` at sample ``i`` is ``w_q · (sim_i − meas_i) / s_q``: ``s_q``
+The residual of quantity ``q`` at sample ``i`` is ``w_q · (sim_i − meas_i) / s_q``, low-passed
+at :data:`BAND`: ``s_q``
 (:data:`SCALES`) is the typical measurement error of ``q`` on a production or rig log, so every
 residual is dimensionless and a residual of 1 means "one measurement error off"; ``w_q`` is the
 weight (:data:`WEIGHTS`). Normalising by each signal's spread over the launch instead was tried
@@ -44,6 +45,14 @@ WEIGHTS = {"engine_speed": 1.0, "clutch1_speed": 1.0, "accel_x": 1.0, "accel_z":
 #: derivative of those accelerations).
 SCALES = {"engine_speed": 1.0, "clutch1_speed": 1.0, "accel_x": 0.05, "accel_z": 0.05,
           "jerk_x": 1.0, "jerk_z": 1.0}
+#: Zero-phase low-pass of every residual history [Hz] (4th-order Butterworth, both sides
+#: alike). Above it the test and the replay are not phase-coherent: the firing order
+#: (30–70 Hz in a launch) follows the crank angle, and a replay whose speed differs by 0.1 %
+#: is half a cycle off after a few seconds, so least squares on those samples would shrink
+#: the simulated ripple instead of fitting it (on the dry-asphalt sample: firing harmonics
+#: ×0.71 for a drawn ×0.93). 20 Hz keeps the mount (≈ 5–12 Hz), DMF (≈ 8 Hz) and driveline
+#: modes; the firing order is left to the spectral features.
+BAND = 20.0
 #: Scale of the mount-peak-frequency residual [Hz] and its weight (counts as this many
 #: time samples) when spectral features are on.
 MOUNT_PEAK_SCALE = 0.5
@@ -227,6 +236,41 @@ def make_case(label: str, log: str, rec: Any, launch: Any, scenario: Any) -> Lau
     return LaunchCase(label, log, rec, launch, scenario, t0, t1, t1 - float(launch.start))
 
 
+#: Quantities the simulation is sampled at the log's own sample instants before alignment.
+LOG_SAMPLED = ("engine_speed", "clutch1_speed", "accel_x", "accel_z")
+
+
+def sampled_like_log(sim: Any, rec: Any, t0: float) -> Any:
+    """``sim`` with each of :data:`LOG_SAMPLED` replaced by its values at the instants the
+    log sampled that quantity (log time − ``t0`` in the simulation's clock).
+
+    The log's speeds arrive at 50–100 Hz while the engine's firing order sweeps 30–70 Hz: the
+    logged speed is the aliased oscillation, and linearly interpolating it onto the 500 Hz
+    comparison grid cannot restore the 1 kHz simulation's ripple. Compared as they are, the
+    fit would shrink the firing harmonics and soften the DMF to remove a ripple the log
+    cannot show (on the dry-asphalt sample: harmonic amplitudes ×0.71 for a drawn ×0.93).
+    Sampled at the same instants, both sides alias the same way.
+    """
+    from dctval.core.recording import Recording, Signal
+
+    out = Recording(metadata=sim.metadata, provenance=list(sim.provenance),
+                    channel_map=sim.channel_map)
+    replace = {}
+    for q in LOG_SAMPLED:
+        if rec.has_quantity(q) and sim.has_quantity(q):
+            t_log = rec.quantity(q).t.astype(np.float64) - t0
+            s = sim.quantity(q)
+            t_log = np.unique(t_log[(t_log >= s.t[0]) & (t_log <= s.t[-1])])
+            if t_log.size >= 2:
+                replace[sim.quantity_source(q)] = Signal(
+                    q, t_log, np.interp(t_log, s.t, s.values.astype(np.float64)), s.unit)
+    for sig in sim:
+        out.add(replace.get(sig.name, sig))
+    out.log("calibrate: " + ", ".join(sorted(v.name for v in replace.values()))
+            + " sampled at the log's sample instants")
+    return out
+
+
 @dataclass
 class CalibrationProblem:
     """Everything one residual evaluation needs (picklable: shipped to worker processes).
@@ -247,6 +291,8 @@ class CalibrationProblem:
         Integrator step [s] (``None``: the parameters' own).
     spectral
         Add the mount-peak-frequency residual of ``jerk_x``.
+    band
+        Low-pass of the residual histories [Hz] (:data:`BAND`; ``None``: none).
     """
 
     base: Any
@@ -256,6 +302,7 @@ class CalibrationProblem:
     rate: float = 500.0
     step: float | None = None
     spectral: bool = False
+    band: float | None = BAND
     sizes: list[int] = field(default_factory=list)
 
     def params_at(self, factors: np.ndarray) -> Any:
@@ -273,6 +320,7 @@ class CalibrationProblem:
                                               brake_release=params.driver.brake_release)
         sim = simulate(case.scenario, params, duration=case.t1 - case.t0,
                        seed=case.scenario.seed, inputs=inputs, progress=False, step=self.step)
+        sim = sampled_like_log(sim, case.rec, case.t0)
         return align_launch(case.rec, sim, float(case.launch.start), case.onset_simulated,
                             case.duration, rate=self.rate)
 
@@ -284,9 +332,19 @@ class CalibrationProblem:
     def case_residuals(self, case: LaunchCase, aligned: Any) -> np.ndarray:
         """Weighted, normalised residuals of one launch (fixed length for a case)."""
         parts = []
+        sos = None
+        if self.band and self.band < 0.5 * aligned.rate:
+            from scipy.signal import butter
+
+            sos = butter(4, self.band, fs=aligned.rate, output="sos")
         for q in self.quantities(aligned):
             scale = case.scales.setdefault(q, SCALES.get(q, 1.0))
-            parts.append(self.weights[q] * (aligned.simulated[q] - aligned.measured[q]) / scale)
+            diff = aligned.simulated[q] - aligned.measured[q]
+            if sos is not None and diff.size > 30 and np.all(np.isfinite(diff)):
+                from scipy.signal import sosfiltfilt
+
+                diff = sosfiltfilt(sos, diff)
+            parts.append(self.weights[q] * diff / scale)
         if self.spectral and "jerk_x" in aligned.measured:
             parts.append(np.array([self._mount_peak_residual(aligned)]))
         return np.concatenate(parts) if parts else np.zeros(0)
