@@ -106,3 +106,41 @@ def test_params_file_round_trip_bit_for_bit(tmp_path):
     changed = replace(base, body=replace(base.body, mass=1234.5))
     text = params_toml_text(changed, reference=base, comments={"body.mass": "new"})
     assert text.strip().splitlines() == ["[body]", "mass = 1234.5  # new"]
+
+
+class _Quadratic:
+    """A picklable stand-in for a CalibrationProblem: r(k) = (k − target) · w."""
+
+    cases = [None]
+
+    def residuals(self, factors):
+        k = np.asarray(factors, float)
+        return np.concatenate([(k - np.array([1.3, 0.7])) * w for w in (1.0, 2.0, 3.0)])
+
+
+@pytest.mark.parametrize("mode", ["serial", "processes", "dask"])
+def test_evaluator_modes_agree_and_fit_finds_the_minimum(mode):
+    from dctval.app.calibrate_fit import Evaluator, fit
+
+    points = [np.array([1.0, 1.0]), np.array([1.2, 0.9]), np.array([0.6, 1.9])]
+    expected = [_Quadratic().residuals(p) for p in points]
+    cluster = None
+    kwargs = {"jobs": 1}
+    if mode == "processes":
+        kwargs = {"jobs": 2}
+    elif mode == "dask":
+        distributed = pytest.importorskip("distributed")
+        cluster = distributed.LocalCluster(n_workers=1, processes=False, dashboard_address=None)
+        kwargs = {"scheduler": cluster.scheduler_address}
+    try:
+        with Evaluator(_Quadratic(), **kwargs) as ev:
+            got = ev.map(points)
+            for a, b in zip(got, expected):
+                np.testing.assert_allclose(a, b)
+            out = fit(ev, np.array([0.5, 0.5]), np.array([2.0, 2.0]), max_iterations=10)
+    finally:
+        if cluster is not None:
+            cluster.close()
+    np.testing.assert_allclose(out.factors, [1.3, 0.7], atol=1e-6)
+    assert out.cost < 1e-10 < out.cost_initial
+    assert out.history[0]["factors"] == [1.0, 1.0]
