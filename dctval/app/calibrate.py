@@ -228,7 +228,7 @@ def calibrate(logs: Sequence[str | PathLike[str]], free: Sequence[str | FreePara
     jobs, scheduler
         Parallel simulations of one Jacobian: worker processes, or a Dask scheduler address.
     max_iterations
-        Most Jacobian evaluations.
+        Budget of the fit (at most 2× this many trial evaluations).
     step
         Integrator step [s] (default: the parameters' ``numerics.step``).
     spectral

@@ -174,8 +174,9 @@ def fit(evaluator: Evaluator, lower: np.ndarray, upper: np.ndarray, *,
     x0
         Start (default all 1, clipped into the bounds).
     max_iterations
-        Most Jacobian evaluations (``max_nfev`` of least_squares counts residual
-        evaluations; it is set to twice this).
+        Budget of the fit: least_squares' ``max_nfev`` (residual evaluations at trial
+        points) is set to twice this; each accepted step costs one Jacobian (n simulations
+        per launch, run in parallel).
     diff_step
         Relative finite-difference step [1].
     x_scale

@@ -41,7 +41,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--scheduler", metavar="ADDR",
                         help="Dask scheduler address (tcp://host:8786) to simulate on")
     parser.add_argument("--max-iterations", type=int, default=20, metavar="N",
-                        help="most Jacobian evaluations (default 20)")
+                        help="budget of the fit: at most 2×N trial evaluations (default 20)")
     parser.add_argument("--spectral", action="store_true",
                         help="also fit the mount peak frequency of the longitudinal jerk")
     parser.add_argument("--no-html", action="store_true", help="skip calibration.html")
