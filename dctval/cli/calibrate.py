@@ -98,6 +98,9 @@ def run(args: argparse.Namespace) -> int:
         before, after = result.mean_rating(role, "before"), result.mean_rating(role, "after")
         if math.isfinite(before):
             print(f"mean ISO/TS 18571 rating, {role} launches: {before:.3f} → {after:.3f}")
+    for log in result.logs:
+        for line in log["data_warnings"]:
+            print(f"WARNING: data lost or doubtful: {line}")
     for warning in result.warnings:
         print(warning)
     print("wrote " + ", ".join(result.outputs.values()))

@@ -130,3 +130,18 @@ def test_bad_free_parameter_is_one_line_error(tmp_path, capsys):
         and err.count("\n") == 1
     assert main(["calibrate", str(log), "--free", "mounts.stiffness=2:1"]) == 2
     assert "0 < LO < HI" in capsys.readouterr().err
+
+
+def test_truncated_log_losses_are_reported(calibrated):
+    """What the reader lost is in each log's summary (printed as WARNING, in the JSON/HTML)."""
+    from dctval.app.calibrate import load_cases
+    from dctval.model.params_toml import load_params
+
+    tmp, _, _ = calibrated
+    data = (tmp / "known.blf").read_bytes()
+    cut = tmp / "cut.blf"
+    cut.write_bytes(data[: int(0.8 * len(data))])
+    cases, logs = load_cases([cut], load_params(), scenario="flat")
+    assert len(cases) == 1
+    assert any("truncated" in line for line in logs[0]["data_warnings"])
+    assert logs[0]["sha256"] and logs[0]["role"] == "fit"
