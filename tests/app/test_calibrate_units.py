@@ -144,3 +144,31 @@ def test_evaluator_modes_agree_and_fit_finds_the_minimum(mode):
     np.testing.assert_allclose(out.factors, [1.3, 0.7], atol=1e-6)
     assert out.cost < 1e-10 < out.cost_initial
     assert out.history[0]["factors"] == [1.0, 1.0]
+
+
+def test_mount_peak_residual_measures_the_frequency_difference():
+    """Jerk tones at 9 and 10 Hz: the spectral residual is weight × Δf / scale."""
+    from dctval.app.calibrate_problem import (
+        MOUNT_PEAK_SCALE,
+        MOUNT_PEAK_WEIGHT,
+        CalibrationProblem,
+        LaunchCase,
+    )
+    from dctval.validate.align import AlignedLaunch
+
+    rate = 500.0
+    t = np.arange(0, 4.0, 1 / rate)
+    speed = np.full(t.size, 150.0)
+    aligned = AlignedLaunch(t=t, rate=rate,
+                            measured={"jerk_x": np.sin(2 * np.pi * 9.0 * t),
+                                      "engine_speed": speed},
+                            simulated={"jerk_x": np.sin(2 * np.pi * 10.0 * t),
+                                       "engine_speed": speed})
+    problem = CalibrationProblem(None, [], [], spectral=True, band=None)
+    case = LaunchCase("x", "x", None, None, None, 0.0, 4.0, 4.0)
+    r = problem.case_residuals(case, aligned)
+    # engine speeds agree (0), jerk differs; the last residual is the mount peak
+    assert r.size == 2 * t.size + 1
+    assert r[-1] == pytest.approx(MOUNT_PEAK_WEIGHT * 1.0 / MOUNT_PEAK_SCALE, rel=0.05)
+    aligned.simulated["jerk_x"] = aligned.measured["jerk_x"]
+    assert problem.case_residuals(case, aligned)[-1] == 0.0
