@@ -280,8 +280,9 @@ def calibrate(logs: Sequence[str | PathLike[str]], free: Sequence[str | FreePara
     with Progress(total, "calibrate", enabled=progress) as bar, \
             Evaluator(problem, jobs=jobs, scheduler=scheduler) as evaluator:
         def show(entry: dict[str, Any]) -> None:
-            bar.label = (f"calibrate it {entry['iteration']} objective {entry['cost']:.4g} "
-                         + " ".join(f"{n}×{k:.3f}" for n, k in zip(names, entry["factors"])))
+            label = (f"calibrate it {entry['iteration']} objective {entry['cost']:.4g} "
+                     + " ".join(f"{n}×{k:.3f}" for n, k in zip(names, entry["factors"])))
+            bar.label = label.ljust(len(bar.label))     # a shorter line overwrites a longer
             bar.update()
 
         outcome = fit(evaluator, lower, upper, max_iterations=max_iterations,
