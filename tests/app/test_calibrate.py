@@ -110,7 +110,10 @@ def test_parameter_the_log_cannot_see_is_flagged(tmp_path, capsys):
                           drop_messages=("ACC_Body", "ACC_Seat"))
     result = calibrate([log], ["dmf.stiffness", "tyre.vertical_damping"],
                        output=tmp_path / "f.toml", scenario="flat", max_iterations=2,
-                       jobs=2, html=False, progress=False)
+                       jobs=2, html=False, progress=True)
+    # the progress line (forced on): iteration, objective, current factors
+    err = capsys.readouterr().err
+    assert "calibrate it 1 objective" in err and "tyre.vertical_damping×" in err
     assert list(result.uncertainty.unidentifiable) == ["tyre.vertical_damping"]
     assert "near-zero sensitivity" in result.uncertainty.unidentifiable["tyre.vertical_damping"]
     assert any(w.startswith("WARNING: tyre.vertical_damping") for w in result.warnings)
