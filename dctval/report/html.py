@@ -1,7 +1,11 @@
-"""The self-contained HTML report of one comparison (jinja2 templates in ``templates/``).
+"""The HTML report of one comparison (jinja2 templates in ``templates/``).
 
-Figures are inlined as base64 PNG ``data:`` URIs and the style sheet is inlined too: the file
-opens offline, with no external script, font, image or URL.
+Figures are interactive plotly figures (:mod:`dctval.report.interactive`); plotly.js is inlined
+for a single ``compare`` report, so the file opens offline with no external script, font,
+image or URL, or linked to the ``plotly.min.js`` a campaign writes once next to its index.
+A failing report leads with its failures: a summary box at the top lists every failed and
+warned criterion (launch, signal, value, limit), each linked to its table row.
+Values are shown in the display units of :mod:`dctval.report.units` (SI in ``report.json``).
 """
 
 from __future__ import annotations
@@ -11,18 +15,9 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from dctval.report.interactive import FIGURE_CAPTIONS
+from dctval.report.units import display_unit
 from dctval.validate.score import KPI_CRITERIA, RATED, SPECTRAL_CRITERIA, format_value
-
-FIGURE_CAPTIONS = [
-    ("speeds", "Clutch master (engine) and slave speeds, test vs model"),
-    ("jerk_x", "Longitudinal jerk, test vs model"),
-    ("jerk_z", "Vertical jerk, test vs model"),
-    ("spectrum_jerk_x", "Spectrum of the longitudinal jerk; mount (8–14 Hz) and engine "
-                        "order-2 peaks annotated"),
-    ("spectrum_jerk_z", "Spectrum of the vertical jerk; mount and order-2 peaks annotated"),
-    ("spectrogram", "Spectrogram of the measured longitudinal jerk with engine orders 1, 2, 4"),
-    ("spectrogram_model", "Spectrogram of the simulated longitudinal jerk, same colour scale"),
-]
 
 #: KPI rows of the report: (KPI name of dctval.launch.kpis, label, unit).
 KPI_ROWS = [
@@ -75,10 +70,89 @@ def kpi_table(comparison: Any) -> list[dict[str, Any]]:
         if kpi not in s.kpi_measured and kpi not in s.kpi_simulated:
             continue
         m, sim = s.kpi_measured.get(kpi, math.nan), s.kpi_simulated.get(kpi, math.nan)
-        rows.append({"name": kpi, "label": label, "unit": unit, "test": m, "model": sim,
-                     "diff": sim - m, "criterion": by_key.get(_KPI_KEY.get(kpi, "")),
+        m, sim = _number(m), _number(sim)
+        shown, factor = display_unit(unit)
+        rows.append({"name": kpi, "label": label, "unit": shown, "test": m * factor,
+                     "model": sim * factor, "diff": (sim - m) * factor,
+                     "criterion": by_key.get(_KPI_KEY.get(kpi, "")),
                      "why": _why_missing(m, sim)})
     return rows
+
+
+def _number(x: Any) -> float:
+    """A KPI value as float (NaN for ``None`` or non-numbers)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return math.nan
+    return float(x)
+
+
+def criterion_display(c: Any) -> dict[str, str]:
+    """A criterion's value and limits as text in display units (``|Δ| = 1.2 kJ``)."""
+    sign = "≥" if c.mode == "min" else "≤"
+    if c.mode == "abs":
+        unit, factor = display_unit(c.unit)
+    else:
+        unit, factor = ("" if c.unit == "1" else c.unit), 1.0
+    tail = f" {unit}" if unit and unit != "1" else ""
+    value = format_value(c.value * factor, "", c.pass_limit * factor)
+    return {"value": value + tail, "pass": f"{sign} {fmt(c.pass_limit * factor)}{tail}",
+            "warn": f"{sign} {fmt(c.warn_limit * factor)}{tail}"}
+
+
+#: Criterion key prefix → the table section of a launch it is listed in.
+_SECTION = {"iso18571": "iso", "kpi": "kpis", "spectra": "spectra"}
+
+
+def criterion_anchor(launch_number: int, key: str) -> str:
+    """The HTML id of a criterion's row: ``launch1-kpi.slip_work_rel``."""
+    return f"launch{launch_number}-{key}"
+
+
+def failure_summary(result: Any) -> list[dict[str, Any]]:
+    """Every failed and warned criterion, failures first: launch (1-based), signal, value,
+    limit, verdict, message and the anchor of its row; launches that errored too."""
+    rows = []
+    for launch in result.launches:
+        n = launch.index + 1
+        if launch.error:
+            rows.append({"launch": n, "signal": "simulation", "key": "error", "value": "–",
+                         "limit": "–", "verdict": "fail", "message": launch.error,
+                         "anchor": f"launch{n}"})
+            continue
+        for c in launch.scores.criteria:
+            if c.verdict not in ("fail", "warn"):
+                continue
+            group, _, name = c.key.partition(".")
+            d = criterion_display(c)
+            rows.append({"launch": n, "signal": _signal_label(group, name), "key": c.key,
+                         "value": d["value"],
+                         "limit": f"pass {d['pass']}, warn {d['warn']}",
+                         "verdict": c.verdict, "message": c.message,
+                         "anchor": criterion_anchor(n, c.key)})
+    rows.sort(key=lambda r: (r["verdict"] != "fail", r["launch"]))
+    return rows
+
+
+def _signal_label(group: str, name: str) -> str:
+    if group == "iso18571":
+        return f"{RATED.get(name, (name,))[0]} (ISO/TS 18571 R)"
+    if group == "spectra":
+        q = "_".join(name.split("_")[:2])
+        feature = name[len(q) + 1:]
+        return f"{RATED.get(q, (q,))[0]}: {feature.replace('_', ' ')}"
+    return name.replace("_", " ")
+
+
+def test_identity(result: Any) -> dict[str, Any]:
+    """The recording's date/time (UTC), its hash and the sidecar's ``[test]`` table."""
+    import datetime as _dt
+
+    start = result.provenance.get("log_start")
+    when = "–"
+    if isinstance(start, (int, float)) and start > 1e8:   # a POSIX clock, not a relative one
+        when = _dt.datetime.fromtimestamp(start, _dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+    return {"recorded": when, "sha256": result.log_sha256 or "–",
+            "test": dict(result.provenance.get("test") or {})}
 
 
 def _why_missing(measured: float, simulated: float) -> str:
@@ -130,6 +204,12 @@ def fmt_criterion(c: Any) -> str:
     return format_value(c.value, "", c.pass_limit)
 
 
+def fmt_quantity(value: Any, si_unit: str) -> str:
+    """An SI number in its display unit, without the unit (``fmt`` of the scaled value)."""
+    unit, factor = display_unit(si_unit)
+    return fmt(value * factor if isinstance(value, (int, float)) else value)
+
+
 def _flatten(d: dict[str, Any], prefix: str = "") -> list[tuple[str, str]]:
     rows: list[tuple[str, str]] = []
     for k, v in d.items():
@@ -141,13 +221,25 @@ def _flatten(d: dict[str, Any], prefix: str = "") -> list[tuple[str, str]]:
     return rows
 
 
-def render_report(result: Any, figures: dict[int, dict[str, str]]) -> str:
-    """The report HTML of a ``CompareResult``; ``figures`` maps launch index → figures."""
+def render_report(result: Any, figures: dict[int, dict[str, str]],
+                  plotly_src: str | None = None, title: str | None = None) -> str:
+    """The report HTML of a ``CompareResult``.
+
+    ``figures`` maps launch index → figure key → HTML snippet
+    (:func:`dctval.report.interactive.launch_figures`); ``plotly_src`` links plotly.js
+    (a campaign's ``../plotly.min.js``) instead of inlining it; ``title`` names the log
+    (default its file name; a campaign passes the path relative to its inputs).
+    """
+    from dctval.report.interactive import plotly_script
+
     first = [launch.start for launch in result.launches]
     t_origin = result.provenance.get("log_start", min(first) if first else 0.0)
     template = _environment().get_template("report.html.j2")
     return template.render(
-        r=result, log_name=Path(result.log).name, counts=result.verdict_counts(),
+        r=result, log_name=title or Path(result.log).name, counts=result.verdict_counts(),
+        failures=failure_summary(result), identity=test_identity(result),
+        plotly=plotly_script(plotly_src) if any(figures.values()) else "",
+        anchor=criterion_anchor, fmt_cd=criterion_display, fmt_q=fmt_quantity,
         launches=[{"c": c, "figures": figures.get(c.index, {}),
                    "kpis": kpi_table(c),
                    "iso_criteria": {c_.key.partition(".")[2]: c_ for c_ in c.scores.criteria
@@ -160,6 +252,9 @@ def render_report(result: Any, figures: dict[int, dict[str, str]]) -> str:
 
 
 def write_html(result: Any, path: str | PathLike[str],
-               figures: dict[int, dict[str, str]] | None = None) -> None:
-    """Write the report HTML."""
-    Path(path).write_text(render_report(result, figures or {}), encoding="utf-8")
+               figures: dict[int, dict[str, str]] | None = None,
+               plotly_src: str | None = None, title: str | None = None) -> None:
+    """Write the report HTML (atomically)."""
+    from dctval.report.encoding import write_text_atomic
+
+    write_text_atomic(path, render_report(result, figures or {}, plotly_src, title))

@@ -1,36 +1,11 @@
-"""``report.json``: every number of a comparison, exactly as the library returns it.
+"""``report.json``: every number of a comparison, exactly as the library returns it (SI).
 
-NaN and infinities (a KPI that could not be computed) are written as ``null``, since JSON has
-no NaN.
+The encoding (NaN → ``null``, numpy → Python, atomic write) is the one of
+:mod:`dctval.report.encoding`, shared by every JSON output of dctval.
 """
 
 from __future__ import annotations
 
-import json
-import math
-from os import PathLike
-from typing import Any
+from dctval.report.encoding import jsonable, write_json
 
-import numpy as np
-
-
-def jsonable(x: Any) -> Any:
-    """``x`` with numpy scalars/arrays as Python values and NaN/±inf as ``None``."""
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, np.generic):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def write_json(data: dict[str, Any], path: str | PathLike[str]) -> None:
-    """Write ``data`` (e.g. ``CompareResult.to_dict()``) as indented JSON."""
-    with open(path, "w", encoding="utf-8") as fh:
-        json.dump(jsonable(data), fh, indent=1, ensure_ascii=False, allow_nan=False)
-        fh.write("\n")
+__all__ = ["jsonable", "write_json"]

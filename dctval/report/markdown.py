@@ -19,8 +19,12 @@ def _f(x: Any, digits: int = 3) -> str:
     return f"{x:.{digits}g}"
 
 
-def result_markdown(result: Any, link: str | None = None, level: int = 2) -> str:
-    """Markdown for one comparison: verdict, ISO 18571 ratings, non-passing criteria."""
+def result_markdown(result: Any, link: str | None = None, level: int = 2,
+                    images: dict[int, str] | None = None) -> str:
+    """Markdown for one comparison: verdict, ISO 18571 ratings, non-passing criteria.
+
+    ``images`` maps launch index → a static PNG of that launch to show (relative link).
+    """
     h = "#" * level
     name = Path(result.log).name
     title = f"[{name}]({link})" if link else name
@@ -36,6 +40,8 @@ def result_markdown(result: Any, link: str | None = None, level: int = 2) -> str
     for launch in result.launches:
         lines.append(f"**Launch {launch.index + 1}** ({_ICON[launch.verdict]})")
         lines.append("")
+        if images and launch.index in images:
+            lines += [f"![launch {launch.index + 1}]({images[launch.index]})", ""]
         if launch.error:
             lines.append(f"error: `{launch.error}`")
             lines.append("")

@@ -22,6 +22,10 @@ from dctval.core.recording import Recording
 #: Quantities compared as time histories, and where they come from.
 SPEED_QUANTITIES = ("engine_speed", "clutch1_speed")
 JERK_QUANTITIES = {"jerk_x": "accel_x", "jerk_z": "accel_z"}
+#: Quantities resampled for the report only (never scored): what the engineer reads beside
+#: the rated histories. ``gear`` is held, not interpolated.
+CONTEXT_QUANTITIES = ("vehicle_speed", "accelerator_pedal", "clutch1_torque", "clutch2_torque",
+                      "engine_torque", "gear")
 #: Extra padding resampled on either side before differentiating [s] (filter edge effects).
 JERK_PAD = 0.2
 
@@ -43,6 +47,9 @@ class AlignedLaunch:
         Launch onset in each recording's own clock [s].
     missing
         Quantities that one of the two recordings lacks (compared nowhere), with the reason.
+    context_measured, context_simulated
+        :data:`CONTEXT_QUANTITIES` present in each recording, in SI on ``t`` (shown in the
+        report, never scored).
     """
 
     t: np.ndarray
@@ -52,6 +59,8 @@ class AlignedLaunch:
     onset_measured: float = 0.0
     onset_simulated: float = 0.0
     missing: dict[str, str] = field(default_factory=dict)
+    context_measured: dict[str, np.ndarray] = field(default_factory=dict)
+    context_simulated: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def dt(self) -> float:
@@ -122,7 +131,23 @@ def align_launch(measured: Recording, simulated: Recording, onset_measured: floa
         out.simulated[aq] = asim[pad: pad + t.size]
         out.measured[jq] = _jerk(t_pad, am, jerk_cutoff)[pad: pad + t.size]
         out.simulated[jq] = _jerk(t_pad, asim, jerk_cutoff)[pad: pad + t.size]
+    for q in CONTEXT_QUANTITIES:
+        for rec, onset, target in ((measured, onset_measured, out.context_measured),
+                                   (simulated, onset_simulated, out.context_simulated)):
+            if rec.has_quantity(q):
+                target[q] = _context(rec, q, onset + t)
     return out
+
+
+def _context(rec: Recording, q: str, t_abs: np.ndarray) -> np.ndarray:
+    """A context quantity on ``t_abs``; ``gear`` held at its last value (a step, not a ramp)."""
+    if q != "gear":
+        return resample_quantity(rec, q, t_abs)
+    sig = rec.quantity(q)
+    if len(sig) == 0:
+        return np.full(t_abs.shape, np.nan)
+    idx = np.clip(np.searchsorted(sig.t, t_abs, side="right") - 1, 0, len(sig) - 1)
+    return sig.values.astype(np.float64)[idx]
 
 
 def _take(out: AlignedLaunch, measured: Recording, simulated: Recording, q: str,

@@ -63,12 +63,20 @@ def test_writes_all_four_outputs(written):
 def test_html_is_self_contained(written):
     result, out, _ = written
     html = (out / "report.html").read_text(encoding="utf-8")
-    assert not re.search(r"https?://", html)
-    assert "<script" not in html and "<link" not in html and "@import" not in html
-    srcs = re.findall(r'src="([^"]*)"', html)
-    assert len(srcs) == 7  # speeds, two jerks, two spectra, test and model spectrograms
-    assert all(s.startswith("data:image/png;base64,") for s in srcs)
-    assert "url(" not in html
+    # nothing loaded from anywhere: no src/href to another file or URL, no <link>, plotly.js
+    # inline (its source mentions XML namespace URIs, which load nothing)
+    assert "<link" not in html and "@import" not in html
+    assert re.findall(r'<script[^>]*\ssrc=', html) == []
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", html, flags=re.S)
+    assert [h for h in re.findall(r'(?:href|src)="([^"]*)"', markup)
+            if not h.startswith("#")] == []
+    assert not re.search(r"https?://", markup) and "url(" not in markup
+    assert "plotly.js" in html[:300_000]   # the library itself, inline in <head>
+    # one interactive figure per kind: traces, two spectra, Campbell map, spectrogram
+    divs = re.findall(r'<div id="(launch1-[a-z_]+)"', html)
+    assert divs == ["launch1-traces", "launch1-spectrum_jerk_x", "launch1-spectrum_jerk_z",
+                    "launch1-campbell", "launch1-spectrogram"]
+    assert html.count("Plotly.newPlot(") == len(divs)
     # the content a reviewer needs
     for text in ("ISO/TS 18571", "road-B+slope-3", "grade 3.0 % inferred from accel_x",
                  "ab" * 32, "cd" * 32, "dctval compare run1.blf", "replay inputs: no pedal",
@@ -77,10 +85,10 @@ def test_html_is_self_contained(written):
     r = result.launches[0].scores.iso["engine_speed"].overall
     assert f"{r:.4g}" in html
     # the KPI table judges in place: slip work 16000 vs 12000 J → |Δ|/|test| 0.3333 → warn
-    row = re.search(r"<tr><td[^>]*>clutch slip work</td>(.*?)</tr>", html, re.S).group(1)
+    row = re.search(r"<tr[^>]*><td[^>]*>clutch slip work</td>(.*?)</tr>", html, re.S).group(1)
     assert "0.3333" in row and "≤ 0.2 / ≤ 0.4" in row and 'class="warn">warn' in row
     # the model's missing end-of-launch jerk is named, not shown as a number
-    row = re.search(r"<tr><td[^>]*>peak vertical jerk after lock-up</td>(.*?)</tr>", html,
+    row = re.search(r"<tr[^>]*><td[^>]*>peak vertical jerk after lock-up</td>(.*?)</tr>", html,
                     re.S).group(1)
     assert "model value not available" in row and 'class="skip">skip' in row
 
