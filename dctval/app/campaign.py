@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from os import PathLike
@@ -70,10 +70,18 @@ class CampaignResult:
 
 
 def find_logs(inputs: Sequence[str | PathLike[str]]) -> list[Path]:
-    """Expand folders to the logs in them (sorted); files are taken as given."""
+    """Expand folders to the logs in them (sorted); files are taken as given.
+
+    Raises
+    ------
+    InputError
+        An input that does not exist, a folder without logs, or no inputs at all.
+    """
     logs: list[Path] = []
     for item in inputs:
         path = Path(item)
+        if not path.exists():
+            raise InputError(path, "no such file or folder")
         if path.is_dir():
             found = sorted(p for p in path.rglob("*") if p.is_file()
                            and any(p.name.lower().endswith(s) for s in LOG_SUFFIXES))
@@ -88,19 +96,44 @@ def find_logs(inputs: Sequence[str | PathLike[str]]) -> list[Path]:
     return logs
 
 
-def _report_dir_names(logs: list[Path]) -> list[str]:
-    """A unique folder name per log (its file name, numbered when names repeat)."""
+def log_labels(logs: list[Path], inputs: Sequence[str | PathLike[str]]) -> list[str]:
+    """A unique, readable name per log: its path relative to the folder it was found in
+    (``dayA/run1.blf``), or its file name when given as a file; when two names still
+    coincide, the shortest distinguishing tail of their absolute paths."""
+    folders = [Path(i).resolve() for i in inputs if Path(i).is_dir()]
+    labels = []
+    for log in logs:
+        absolute = log.resolve()
+        base = next((absolute.relative_to(f) for f in folders
+                     if absolute.is_relative_to(f)), Path(absolute.name))
+        labels.append(base.as_posix())
+    for label in set(labels):
+        clashes = [j for j, other in enumerate(labels) if other == label]
+        if len(clashes) > 1:
+            parts = [logs[j].resolve().parts for j in clashes]
+            depth = 1
+            while depth < max(len(p) for p in parts) and len(
+                    {"/".join(p[-depth:]) for p in parts}) < len(parts):
+                depth += 1
+            for j, p in zip(clashes, parts):
+                labels[j] = "/".join(p[-depth:])
+    return labels
+
+
+def _report_dir_names(labels: list[str]) -> list[str]:
+    """A report folder per log, mirroring its label: ``dayA/run1_blf`` (unique)."""
     names: list[str] = []
     seen: dict[str, int] = {}
-    for log in logs:
-        base = log.name.replace(".", "_")
+    for label in labels:
+        parts = label.split("/")
+        base = "/".join([*parts[:-1], parts[-1].replace(".", "_")])
         n = seen.get(base, 0)
         seen[base] = n + 1
         names.append(base if n == 0 else f"{base}-{n + 1}")
     return names
 
 
-def run_one(log: str, out_dir: str, options: dict[str, Any]) -> Any:
+def run_one(log: str, out_dir: str, options: dict[str, Any], label: str | None = None) -> Any:
     """Compare one log into ``out_dir``; a failure becomes a ``FailedLog`` (never raises).
 
     Runs in a worker process; the aligned arrays are dropped from the returned result to keep
@@ -109,14 +142,20 @@ def run_one(log: str, out_dir: str, options: dict[str, Any]) -> Any:
     from dctval.app.compare import compare_log
     from dctval.report.junit import FailedLog
 
+    options = dict(options)
+    if options.get("figures", True) and "plotly_src" not in options:
+        # out_dir mirrors the label's folders below the campaign folder (dayA/run1_blf)
+        root = Path(out_dir).parents[len(Path(label or "x").parts) - 1]
+        options["plotly_src"] = Path(os.path.relpath(root / "plotly.min.js", out_dir)
+                                     ).as_posix()
     try:
-        result = compare_log(log, out_dir=out_dir, progress=False, **options)
+        result = compare_log(log, output=out_dir, progress=False, label=label, **options)
     except Exception as exc:  # noqa: BLE001 - one bad log must not end the batch
         from dctval.core.errors import DctvalError
 
         text = str(exc) if isinstance(exc, (DctvalError, OSError)) else (
             f"internal error {type(exc).__name__}: {exc}")
-        return FailedLog(str(log), text)
+        return FailedLog(str(log), text, label)
     for launch in result.launches:
         launch.aligned = None
     return result
@@ -124,8 +163,8 @@ def run_one(log: str, out_dir: str, options: dict[str, Any]) -> Any:
 
 def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[str] = "reports",
                  *, jobs: int | None = None, scheduler: str | None = None,
-                 options: dict[str, Any] | None = None, progress: bool | None = None
-                 ) -> CampaignResult:
+                 options: dict[str, Any] | None = None, progress: bool | None = None,
+                 on_done: Callable[[int, int, Any], None] | None = None) -> CampaignResult:
     """Compare every log and write the campaign outputs.
 
     Parameters
@@ -144,6 +183,9 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
         channel_map, scenario, params, tolerances, command …).
     progress
         Progress bar on a terminal.
+    on_done
+        Called as ``on_done(done, total, entry)`` when each log finishes (``entry`` a
+        ``CompareResult`` or ``FailedLog``), e.g. to print a line per log.
     """
     from dctval.core.progress import Progress
     from dctval.report.index import write_index
@@ -154,26 +196,37 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
     logs = find_logs(inputs)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    names = _report_dir_names(logs)
+    labels = log_labels(logs, inputs)
+    names = _report_dir_names(labels)
     options = dict(options or {})
-    tasks = [(str(log), str(out / name)) for log, name in zip(logs, names)]
+    if options.get("figures", True):
+        from dctval.report.interactive import write_plotly_js
+
+        write_plotly_js(out)            # once for every report of the campaign
+    tasks = [(str(log), str(out / name), label)
+             for log, name, label in zip(logs, names, labels)]
     results: list[Any] = [None] * len(tasks)
+
+    def finished(i: int, entry: Any, bar: Any) -> None:
+        results[i] = entry
+        bar.update()
+        if on_done is not None:
+            on_done(sum(r is not None for r in results), len(tasks), entry)
+
     with Progress(len(tasks), "report", enabled=progress) as bar:
         if scheduler:
-            _run_dask(scheduler, tasks, options, results, bar)
+            _run_dask(scheduler, tasks, options, lambda i, e: finished(i, e, bar))
         elif (jobs or os.cpu_count() or 1) <= 1 or len(tasks) == 1:
-            for i, (log, sub) in enumerate(tasks):
-                results[i] = run_one(log, sub, options)
-                bar.update()
+            for i, (log, sub, label) in enumerate(tasks):
+                finished(i, run_one(log, sub, options, label), bar)
         else:
             workers = min(jobs or os.cpu_count() or 1, len(tasks))
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = {pool.submit(run_one, log, sub, options): i
-                           for i, (log, sub) in enumerate(tasks)}
+                futures = {pool.submit(run_one, log, sub, options, label): i
+                           for i, (log, sub, label) in enumerate(tasks)}
                 for fut in as_completed(futures):
                     i = futures[fut]
-                    results[i] = _outcome(fut, tasks[i][0])
-                    bar.update()
+                    finished(i, _outcome(fut, tasks[i][0], tasks[i][2]), bar)
     from dctval.report.junit import FailedLog
 
     links = [None if isinstance(r, FailedLog) else f"{name}/report.html"
@@ -187,8 +240,8 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
     return campaign
 
 
-def _run_dask(address: str, tasks: list[tuple[str, str]], options: dict[str, Any],
-              results: list[Any], bar: Any) -> None:
+def _run_dask(address: str, tasks: list[tuple[str, str, str]], options: dict[str, Any],
+              finished: Callable[[int, Any], None]) -> None:
     try:
         from distributed import Client
         from distributed import as_completed as dask_completed
@@ -196,15 +249,15 @@ def _run_dask(address: str, tasks: list[tuple[str, str]], options: dict[str, Any
         raise InputError(None, "--scheduler needs dask distributed: pip install "
                          "'dctval[dask]'") from None
     with Client(address) as client:
-        futures = [client.submit(run_one, log, sub, options, pure=False) for log, sub in tasks]
+        futures = [client.submit(run_one, log, sub, options, label, pure=False)
+                   for log, sub, label in tasks]
         index = {f.key: i for i, f in enumerate(futures)}
         for fut in dask_completed(futures):
             i = index[fut.key]
-            results[i] = _outcome(fut, tasks[i][0])
-            bar.update()
+            finished(i, _outcome(fut, tasks[i][0], tasks[i][2]))
 
 
-def _outcome(future: Any, log: str) -> Any:
+def _outcome(future: Any, log: str, label: str | None = None) -> Any:
     """A finished future's result; a worker that died (killed, out of memory) fails its log.
 
     :func:`run_one` never raises, so an exception here is the worker process itself lost.
@@ -214,4 +267,4 @@ def _outcome(future: Any, log: str) -> Any:
     try:
         return future.result()
     except Exception as exc:  # noqa: BLE001 - one lost worker must not end the batch
-        return FailedLog(log, f"worker failed: {type(exc).__name__}: {exc}")
+        return FailedLog(log, f"worker failed: {type(exc).__name__}: {exc}", label)

@@ -213,10 +213,12 @@ def compare_launch(rec: Recording, launch: Any, scenario: Any, params: Any,
 
 def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: Any = None,
                 scenario: Any = None, params: Any = None, tolerances: Any = None,
-                out_dir: str | PathLike[str] | None = "reports", rate: float = 500.0,
+                output: str | PathLike[str] | None = None, rate: float = 500.0,
                 command: str | None = None, figures: bool = True,
-                progress: bool | None = None) -> CompareResult:
-    """Compare a test log with the model, launch by launch, and write the reports.
+                progress: bool | None = None, label: str | None = None,
+                plotly_src: str | None = None,
+                out_dir: str | PathLike[str] | None = None) -> CompareResult:
+    """Compare a test log with the model, launch by launch; write the reports if asked.
 
     Parameters
     ----------
@@ -233,9 +235,9 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
         ``None`` (bundled preset), a TOML file or a ``VehicleParams``.
     tolerances
         ``None`` (bundled defaults), a TOML file, or a dict from ``load_tolerances``.
-    out_dir
+    output
         Folder for ``report.html``, ``report.json``, ``junit.xml`` and ``summary.md``;
-        ``None`` writes nothing.
+        ``None`` (default) writes nothing and only returns the result.
     rate
         Rate of the comparison grid [Hz].
     command
@@ -244,6 +246,15 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
         Draw the figures of the HTML report.
     progress
         Progress bar on a terminal.
+    label
+        The log's name in the reports (a campaign passes its path relative to the inputs,
+        so that ``dayA/run1.blf`` and ``dayB/run1.blf`` are told apart); default the file
+        name.
+    plotly_src
+        Link this plotly.js from the HTML instead of inlining it (a campaign's
+        ``../plotly.min.js``).
+    out_dir
+        Old name of ``output``.
     """
     from dctval import __version__
     from dctval.core.progress import Progress
@@ -279,6 +290,8 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "python": sys.version.split()[0],
         "log_start": min((float(s.t[0]) for s in rec if len(s)), default=0.0),
+        "label": label or log_path.name,
+        "test": sidecar_test_table(log_path),
     }
     tic = time.perf_counter()
     launches = detect_launches(rec)
@@ -312,11 +325,29 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
             result.launches.append(comparison)
             bar.update()
     result.timings = timings
-    if out_dir is not None:
+    output = output if output is not None else out_dir
+    if output is not None:
         from dctval.report import write_outputs
 
-        write_outputs(result, out_dir, figures=figures)
+        write_outputs(result, output, figures=figures, plotly_src=plotly_src,
+                      title=result.provenance["label"])
     return result
+
+
+def sidecar_test_table(log_path: Path) -> dict[str, Any]:
+    """The ``[test]`` table of the log's sidecar (test and vehicle identifiers: driver,
+    vehicle, VIN, test id …), shown at the top of the report; empty when there is none."""
+    import tomllib
+
+    side = sidecar_path(log_path)
+    if side is None:
+        return {}
+    try:
+        data = tomllib.loads(side.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError):
+        return {}                      # load_scenario reports a broken sidecar with its line
+    table = data.get("test", {})
+    return {str(k): v for k, v in table.items()} if isinstance(table, dict) else {}
 
 
 def _dbc_list(dbc: Any) -> list[Path] | None:

@@ -10,16 +10,20 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from dctval.cli._common import add_dbc_arguments
+from dctval.cli._common import (
+    add_dbc_arguments,
+    add_output_argument,
+    add_scenario_argument,
+    check_output_folder,
+)
 
 
 def add_validation_arguments(parser: argparse.ArgumentParser) -> None:
     """Scenario, parameters, tolerances and ``--fail-on`` (shared with ``dctval report``)."""
     add_dbc_arguments(parser)
-    parser.add_argument("--scenario", metavar="NAME|FILE|auto",
-                        help="scenario name (e.g. road-B, wet, slope-10; combine with ','), "
-                        "a scenario TOML file, or auto (default: a sidecar LOG.scenario.toml "
-                        "next to the log, else auto = inferred from the log)")
+    add_scenario_argument(parser, allow_auto=True,
+                          default_help="default: a sidecar LOG.scenario.toml next to the log, "
+                          "else auto")
     parser.add_argument("--params", type=Path, metavar="FILE",
                         help="vehicle parameter TOML overriding the bundled preset")
     parser.add_argument("--tolerances", type=Path, metavar="FILE",
@@ -40,8 +44,7 @@ def add_parser(subparsers) -> None:
         "tolerances. Writes report.html, report.json, junit.xml and summary.md.")
     parser.add_argument("log", type=Path, metavar="LOG", help="the CAN log file")
     add_validation_arguments(parser)
-    parser.add_argument("-o", "--output", type=Path, default=Path("reports"), metavar="DIR",
-                        help="output folder (default: reports/)")
+    add_output_argument(parser, Path("reports"))
     parser.set_defaults(func=run)
 
 
@@ -57,8 +60,10 @@ def command_line(args: argparse.Namespace) -> str:
     words += [str(p) for p in (args.inputs if hasattr(args, "inputs") else [args.log])]
     for dbc in args.dbc or []:
         words += ["--dbc", str(dbc)]
-    for flag, value in (("--map", args.map), ("--scenario", args.scenario),
-                        ("--params", args.params), ("--tolerances", args.tolerances),
+    for name in args.scenario or []:
+        words += ["--scenario", name]
+    for flag, value in (("--map", args.map), ("--params", args.params),
+                        ("--tolerances", args.tolerances),
                         ("--jobs", getattr(args, "jobs", None)),
                         ("--scheduler", getattr(args, "scheduler", None))):
         if value is not None:
@@ -72,9 +77,36 @@ def command_line(args: argparse.Namespace) -> str:
 
 
 def compare_options(args: argparse.Namespace) -> dict:
-    """Keyword arguments of ``compare_log`` from the parsed arguments."""
+    """Keyword arguments of ``compare_log`` from the parsed arguments, checked first.
+
+    Every option that can be wrong is checked here, before any log is read: the output
+    folder, the scenario names, the parameter and tolerance files (one line, exit 2).
+    """
+    from dctval.app.scenario_spec import parse_scenario_spec
+    from dctval.core.errors import InputError
+
+    check_output_folder(args.output)
+    spec = parse_scenario_spec(args.scenario, allow_auto=True)
+    if spec.auto:
+        scenario = "auto"
+    elif len(spec.names) == 1:
+        scenario = spec.names[0]          # a file keeps its name as the source
+    else:
+        scenario = list(spec.names) or None
+    for flag, path in (("--params", args.params), ("--tolerances", args.tolerances),
+                       *(("--dbc", d) for d in args.dbc or []), ("--map", args.map)):
+        if path is not None and not path.is_file():
+            raise InputError(path, "file not found", flag)
+    if args.params is not None:
+        from dctval.model.params_toml import load_params
+
+        load_params(args.params)
+    if args.tolerances is not None:
+        from dctval.validate.tolerances import load_tolerances
+
+        load_tolerances(args.tolerances)
     return {
-        "dbc": args.dbc, "channel_map": args.map, "scenario": args.scenario,
+        "dbc": args.dbc, "channel_map": args.map, "scenario": scenario,
         "params": args.params, "tolerances": args.tolerances,
         "figures": not args.no_figures, "command": command_line(args),
     }
@@ -84,9 +116,13 @@ def run(args: argparse.Namespace) -> int:
     """Run ``dctval compare``."""
     from dctval.app.campaign import CampaignResult
     from dctval.app.compare import compare_log
+    from dctval.core.errors import InputError
     from dctval.validate.score import format_value
 
-    result = compare_log(args.log, out_dir=args.output, **compare_options(args))
+    options = compare_options(args)
+    if not args.log.is_file():
+        raise InputError(args.log, "log file not found")
+    result = compare_log(args.log, output=args.output, **options)
     for launch in result.launches:
         if launch.error:
             print(f"launch {launch.index + 1}: error: {launch.error}")

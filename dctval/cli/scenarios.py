@@ -4,6 +4,7 @@ Examples::
 
     dctval scenarios                      # every scenario with a one-line description
     dctval scenarios road-B wet           # the combined scenario's settings
+    dctval scenarios road-B+wet           # the same, spelled as --scenario takes it
     dctval scenarios my_track.toml --json
 """
 
@@ -58,8 +59,7 @@ def _resolve_names(names: list[str], seed: int):
 
 def run(args: argparse.Namespace) -> int:
     """List or resolve scenarios; returns the exit code."""
-    import json
-
+    from dctval.app.scenario_spec import split_names
     from dctval.model.road import ROAD_CLASSES
     from dctval.model.scenarios import (
         describe_scenarios,
@@ -67,15 +67,17 @@ def run(args: argparse.Namespace) -> int:
         load_scenario,
     )
     from dctval.model.surfaces import SURFACES
+    from dctval.report.encoding import dumps
 
-    if args.names:
-        scenario = _resolve_names(args.names, args.seed)
+    names = split_names(args.names)
+    if names:
+        scenario = _resolve_names(names, args.seed)
         info = scenario.to_dict()
         info["gq_n0"] = ROAD_CLASSES[scenario.road_class]
         info["mu_peak"] = SURFACES[scenario.surface].mu_peak
         info["slip_at_peak"] = SURFACES[scenario.surface].slip_at_peak
         if args.json:
-            print(json.dumps(info, indent=2))
+            print(dumps(info, indent=2))
             return 0
         units = {"grade": "[1]", "ramp_start": "[m]", "gq_n0": "[m^3]", "mu_peak": "[1]",
                  "slip_at_peak": "[1]"}
@@ -85,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
 
     rows = describe_scenarios()
     if args.json:
-        print(json.dumps([{"name": n, "description": d} for n, d in rows], indent=2))
+        print(dumps([{"name": n, "description": d} for n, d in rows], indent=2))
         return 0
     width = max(len(n) for n, _ in rows)
     for name, description in rows:
@@ -95,6 +97,6 @@ def run(args: argparse.Namespace) -> int:
         print("\nExample scenario files (pass the path like a name):")
         for path in examples:
             print(f"  {path}  {load_scenario(path).description}")
-    print("\nCombine with repeated --scenario (simulate) or several names here, e.g. "
-          "'road-B wet' or 'road-C slope-10'.")
+    print("\nCombine with '+' or a repeated --scenario in every command, or several names "
+          "here, e.g. 'road-B+wet' or 'road-C slope-10'.")
     return 0

@@ -4,6 +4,7 @@ Examples::
 
     dctval simulate --scenario road-B -o sim.csv
     dctval simulate --scenario road-B --scenario wet --duration 4 --seed 3 -o sim.blf
+    dctval simulate --scenario road-B+wet -o sim.mf4
     dctval simulate --scenario slope-10 --params my_car.toml -o sim.parquet
 
 The CSV/Parquet output has a ``time [s]`` column and one ``name [unit]`` column per signal in SI
@@ -17,7 +18,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from dctval.cli._common import add_dbc_arguments
+from dctval.cli._common import add_dbc_arguments, add_scenario_argument
 
 #: Suffixes written by the Recording itself; every other suffix is a CAN log.
 TABLE_WRITERS = {".csv": "to_csv", ".parquet": "to_parquet"}
@@ -30,10 +31,7 @@ def add_parser(subparsers) -> None:
         description="Simulate a launch with the coupled longitudinal–vertical DCT model "
         "(engine harmonics, DMF, stick–slip clutches, time-varying gear mesh, 6-DOF "
         "powertrain mounts, body and suspension, radial-spring tyres, ISO 8608 road).")
-    parser.add_argument("--scenario", action="append", metavar="NAME",
-                        help="scenario name or TOML file (repeatable to combine, e.g. "
-                        "--scenario road-B --scenario wet; default: flat); "
-                        "see `dctval scenarios`")
+    add_scenario_argument(parser)
     parser.add_argument("--params", type=Path, metavar="FILE",
                         help="TOML overriding any subset of the bundled vehicle preset")
     parser.add_argument("--duration", type=float, default=5.0, metavar="S",
@@ -68,8 +66,12 @@ def run(args: argparse.Namespace) -> int:
             supported = dict.fromkeys([*TABLE_WRITERS, *WRITERS])
             raise InputError(args.output, f"cannot write {suffix or 'files without a suffix'!r}; "
                              f"supported: {', '.join(supported)}")
-    names = args.scenario or ["flat"]
+    from dctval.app.scenario_spec import parse_scenario_spec
+    from dctval.cli._common import announce_compile
+
+    names = list(parse_scenario_spec(args.scenario).names) or ["flat"]
     params = load_params(args.params)
+    announce_compile()
     rec = simulate(names, params, duration=args.duration, seed=args.seed, rate=args.rate)
     extra = rec.metadata.extra
     sc = extra["scenario"]

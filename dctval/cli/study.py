@@ -21,17 +21,19 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("study", nargs="?", choices=_STUDIES,
                         help="named study (omit when giving --scenario)")
-    parser.add_argument("--scenario", action="append", metavar="NAME",
-                        help="run these scenarios instead (repeatable; combine with '+', "
-                        "e.g. road-B+wet; or a scenario .toml)")
+    parser.add_argument("--scenario", action="append", metavar="NAME|FILE",
+                        help="run these scenarios instead: one run per --scenario (repeat "
+                        "for more runs); join with '+' to combine within a run (road-B+wet); "
+                        "or a scenario .toml")
     parser.add_argument("--params", type=Path, metavar="TOML",
                         help="vehicle parameters overriding the bundled preset")
     parser.add_argument("--duration", type=float, default=5.0, metavar="S",
                         help="simulated time per launch [s] (default 5)")
     parser.add_argument("--jobs", "-j", type=int, default=None, metavar="N",
                         help="worker processes (default: one per scenario, at most the cores)")
-    parser.add_argument("-o", "--out", type=Path, default=Path("reports"), metavar="DIR",
-                        help="output folder (default: reports)")
+    parser.add_argument("-o", "--output", type=Path, default=Path("reports"), metavar="DIR",
+                        help="output folder (default: reports/)")
+    parser.add_argument("--out", type=Path, dest="output", help=argparse.SUPPRESS)
     parser.set_defaults(func=run)
 
 
@@ -49,6 +51,14 @@ def run(args: argparse.Namespace) -> int:
                          "--duration")
     if args.jobs is not None and args.jobs < 1:
         raise InputError(None, f"--jobs must be at least 1, got {args.jobs}", "--jobs")
+    from dctval.app.scenario_spec import parse_scenario_spec
+    from dctval.cli._common import announce_compile, check_output_folder
+    from dctval.report.units import fmt_display
+
+    check_output_folder(args.output)
+    runs = None
+    if args.scenario:                    # one run per --scenario, '+' combines within it
+        runs = [parse_scenario_spec(v).label() for v in args.scenario]
     params = None
     source = "bundled preset"
     if args.params is not None:
@@ -56,18 +66,15 @@ def run(args: argparse.Namespace) -> int:
 
         params = load_params(args.params)
         source = str(args.params)
-    result = run_study(args.study, scenarios=args.scenario, duration=args.duration,
+    announce_compile()
+    result = run_study(args.study, scenarios=runs, duration=args.duration,
                        jobs=args.jobs, params=params, params_source=source)
-    html_path, json_path = write_study(result, args.out)
+    html_path, json_path = write_study(result, args.output)
     width = max(len(r.name) for r in result.runs)
     keys = ("starting_time", "slip_work", "max_jerk_x", "max_jerk_z_end", "speed_at_lockup")
     print(f"{'scenario':<{width}}  " + "  ".join(f"{k:>15}" for k in keys))
     for r in result.runs:
-        cells = []
-        for k in keys:
-            v = r.kpis.get(k)
-            cells.append(f"{v:>15.4g}" if isinstance(v, (int, float)) else f"{'–':>15}")
+        cells = [f"{fmt_display(r.kpis.get(k), TABLE_KPIS[k][1]):>15}" for k in keys]
         print(f"{r.name:<{width}}  " + "  ".join(cells) + (f"  ({r.note})" if r.note else ""))
-    print("units: " + ", ".join(f"{k} [{TABLE_KPIS[k][1]}]" for k in keys))
     print(f"wrote {html_path} and {json_path}")
     return 0

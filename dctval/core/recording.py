@@ -87,6 +87,17 @@ class Signal:
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
+    def __repr__(self) -> str:
+        """``<Signal EEC1.EngineSpeed [rpm]: 2500 samples, 100 Hz, 0.000–24.990 s>``."""
+        n = len(self)
+        unit = f" [{self.unit}]" if self.unit else ""
+        if n == 0:
+            return f"<Signal {self.name}{unit}: 0 samples>"
+        rate = self.sample_rate
+        rate_text = f", {rate:.4g} Hz" if np.isfinite(rate) else ""
+        return (f"<Signal {self.name}{unit}: {n} samples{rate_text}, "
+                f"{self.t[0]:.3f}–{self.t[-1]:.3f} s>")
+
     @property
     def sample_rate(self) -> float:
         """Median sample rate [Hz]; ``nan`` for fewer than two samples."""
@@ -338,5 +349,12 @@ class Recording:
         mdf.close()
 
     def __repr__(self) -> str:
-        src = self.metadata.source_file or "simulation"
-        return f"<Recording {src}: {len(self)} signals>"
+        """``<Recording run1.blf: 14 signals, 0.000–24.990 s, 120345 frames>``."""
+        src = Path(self.metadata.source_file).name if self.metadata.source_file else (
+            "simulation")
+        spans = [(float(s.t[0]), float(s.t[-1])) for s in self if len(s)]
+        span = (f", {min(a for a, _ in spans):.3f}–{max(b for _, b in spans):.3f} s"
+                if spans else "")
+        frames = self.metadata.counts.get("frames_read")
+        tail = f", {frames} frames" if frames else ""
+        return f"<Recording {src}: {len(self)} signals{span}{tail}>"

@@ -288,6 +288,9 @@ def _read_scenario_file(path: str | PathLike[str]) -> tuple[str, dict[str, Any],
     except OSError as exc:
         raise InputError(path, f"cannot read scenario file: {exc.strerror or exc}") from None
     data = parse_toml(text, path)
+    # a sidecar's [test] table (test and vehicle identifiers) is for the report, not the model
+    if isinstance(data.get("test"), dict):
+        data = {k: v for k, v in data.items() if k != "test"}
     if "scenario" in data:
         table = data["scenario"]
         if not isinstance(table, dict):

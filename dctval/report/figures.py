@@ -62,8 +62,12 @@ def to_png(fig: Any) -> bytes:
 
 def to_svg(fig: Any) -> str:
     """The figure as an inline ``<svg>`` element (reproducible ids, no XML header)."""
+    import matplotlib
+
     buf = io.StringIO()
-    fig.savefig(buf, format="svg", metadata={"Date": None})
+    # reproducible element ids; rc_context restores the user's settings on exit
+    with matplotlib.rc_context({"svg.hashsalt": "dctval"}):
+        fig.savefig(buf, format="svg", metadata={"Date": None})
     text = buf.getvalue()
     return text[text.index("<svg"):]
 

@@ -7,7 +7,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from dctval.report.junit import FailedLog
+from dctval.report.junit import FailedLog, log_label
 from dctval.validate.score import RATED
 
 _RANK = {"skip": 0, "pass": 1, "warn": 2, "fail": 3, "error": 4}
@@ -15,11 +15,11 @@ _RANK = {"skip": 0, "pass": 1, "warn": 2, "fail": 3, "error": 4}
 
 def _row(result: Any, link: str | None) -> dict[str, Any]:
     if isinstance(result, FailedLog):
-        return {"name": Path(result.log).name, "link": None, "verdict": "error",
+        return {"name": log_label(result), "link": None, "verdict": "error",
                 "scenario": "–", "source": "–", "launches": "–",
                 "counts": {"pass": "–", "warn": "–", "fail": "–", "skip": "–"},
                 "ratings": [{"text": "–", "grade": ""} for _ in RATED], "error": result.error}
-    return {"name": Path(result.log).name, "link": link, "verdict": result.verdict,
+    return {"name": log_label(result), "link": link, "verdict": result.verdict,
             "scenario": result.scenario.get("name", "?"), "source": result.scenario_source,
             "launches": len(result.launches), "counts": result.verdict_counts(),
             "ratings": [_worst_rating(result, q) for q in RATED],

@@ -6,7 +6,7 @@ read)::
     <testsuites name="dctval" tests= failures= errors= skipped= time=>
       <testsuite name="<log>" tests= failures= errors= skipped= time= timestamp=>
         <properties><property name="scenario" value="…"/>…</properties>
-        <testcase name="launch 1: iso18571.engine_speed" classname="dctval.<log stem>" time=>
+        <testcase name="launch 1: iso18571.engine_speed" classname="dctval.<dir>.<stem>" time=>
           <properties><property name="value" value="0.83"/>
             <property name="tolerance" value="≥ 0.8"/>…</properties>
           <failure message="measured R = 0.52 vs allowed ≥ 0.58" type="fail">…</failure>
@@ -39,10 +39,22 @@ class FailedLog:
         Path of the log.
     error
         The one-line error.
+    label
+        The log's name in the campaign (``dayA/run1.blf``); default its file name.
     """
 
     log: str
     error: str
+    label: str | None = None
+
+
+def log_label(result: Any) -> str:
+    """The name a report shows for a log: the campaign's label (its path relative to the
+    inputs, ``dayA/run1.blf``), else the file name."""
+    label = getattr(result, "label", None)
+    if label is None:
+        label = (getattr(result, "provenance", None) or {}).get("label")
+    return label or Path(result.log).name
 
 
 def _num(x: Any) -> str:
@@ -51,13 +63,16 @@ def _num(x: Any) -> str:
     return str(x)
 
 
-def _suite_name(log: str) -> str:
-    return Path(log).name
+def _suite_name(result: Any) -> str:
+    return log_label(result)
 
 
-def _classname(log: str) -> str:
-    name = Path(log).name.split(".")[0]
-    return "dctval." + "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
+def _classname(result: Any) -> str:
+    """``dctval.dayA.run1``: the label's folders as packages, its file stem as the class."""
+    parts = log_label(result).split("/")
+    parts[-1] = parts[-1].split(".")[0]
+    return "dctval." + ".".join(
+        "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in part) for part in parts)
 
 
 def _add_case(suite: ET.Element, name: str, classname: str, time: float = 0.0) -> ET.Element:
@@ -72,11 +87,11 @@ def _properties(parent: ET.Element, items: dict[str, Any]) -> None:
 
 
 def _suite(result: Any) -> ET.Element:
-    suite = ET.Element("testsuite", name=_suite_name(result.log))
+    suite = ET.Element("testsuite", name=_suite_name(result))
     created = result.provenance.get("created", "") if hasattr(result, "provenance") else ""
     if created:
         suite.set("timestamp", created.replace("+00:00", ""))
-    classname = _classname(result.log)
+    classname = _classname(result)
     if isinstance(result, FailedLog):
         case = _add_case(suite, "read log", classname)
         err = ET.SubElement(case, "error", message=result.error, type="error")
@@ -143,5 +158,11 @@ def junit_tree(results: list[Any]) -> ET.ElementTree:
 
 
 def write_junit(results: list[Any], path: str | PathLike[str]) -> None:
-    """Write ``junit.xml`` for one or more results."""
-    junit_tree(results).write(path, encoding="utf-8", xml_declaration=True)
+    """Write ``junit.xml`` for one or more results (atomically)."""
+    import io
+
+    from dctval.report.encoding import write_bytes_atomic
+
+    buf = io.BytesIO()
+    junit_tree(results).write(buf, encoding="utf-8", xml_declaration=True)
+    write_bytes_atomic(path, buf.getvalue())

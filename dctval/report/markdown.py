@@ -4,10 +4,9 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
-from dctval.report.junit import FailedLog
+from dctval.report.junit import FailedLog, log_label
 from dctval.validate.score import format_value
 
 _ICON = {"pass": "✅ pass", "warn": "⚠️ warn", "fail": "❌ fail", "skip": "➖ skip"}
@@ -26,7 +25,7 @@ def result_markdown(result: Any, link: str | None = None, level: int = 2,
     ``images`` maps launch index → a static PNG of that launch to show (relative link).
     """
     h = "#" * level
-    name = Path(result.log).name
+    name = log_label(result)
     title = f"[{name}]({link})" if link else name
     if isinstance(result, FailedLog):
         return f"{h} {title}: ❌ error\n\n`{result.error}`\n"
@@ -72,7 +71,7 @@ def campaign_markdown(entries: list[tuple[Any, str | None]]) -> str:
              "| log | verdict | scenario | launches | pass | warn | fail | skip |",
              "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |"]
     for result, link in entries:
-        name = Path(result.log).name
+        name = log_label(result)
         cell = f"[{name}]({link})" if link else name
         if isinstance(result, FailedLog):
             lines.append(f"| {cell} | ❌ error | – | – | – | – | – | – |")

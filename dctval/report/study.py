@@ -1,75 +1,76 @@
 """HTML and JSON output of a parameter study (:mod:`dctval.app.study`).
 
-The HTML is self-contained: figures are inline SVG, styles inline, no scripts or external
-resources, so it opens anywhere without Python or a network. The template is the file
+The HTML is self-contained: figures are inline SVG (matplotlib object API, one panel per
+scenario so that the overlays read), styles inline, no scripts or external resources, so it
+opens anywhere without Python or a network. The template is the file
 ``dctval/report/templates/study.html.j2``.
 """
 
 from __future__ import annotations
 
-import io
-import json
 import math
 from os import PathLike
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from dctval.spectral import amplitude_spectrum  # Hann: a tone of amplitude A reads A
 from dctval.validate.study_results import TABLE_KPIS, StudyResult
 
-#: Time histories of the report: (title, y label, [(quantity, line style)]).
+#: Time histories of the report: (title, SI unit, [(quantity, line style)]).
 HISTORIES = [
-    ("Clutch master (solid) and slave (dashed) speed", "speed [rad/s]",
+    ("Clutch master (solid) and slave (dashed) speed", "rad/s",
      [("engine_speed", "-"), ("clutch1_speed", "--")]),
-    ("Longitudinal jerk", "jerk_x [m/s³]", [("jerk_x", "-")]),
-    ("Vertical jerk", "jerk_z [m/s³]", [("jerk_z", "-")]),
-    ("Clutch slip power", "slip power [W]", [("slip_power", "-")]),
-    ("Longitudinal speed", "vehicle speed [m/s]", [("vehicle_speed", "-")]),
+    ("Longitudinal jerk", "m/s³", [("jerk_x", "-")]),
+    ("Vertical jerk", "m/s³", [("jerk_z", "-")]),
+    ("Clutch slip power", "W", [("slip_power", "-")]),
+    ("Vehicle speed", "m/s", [("vehicle_speed", "-")]),
 ]
 
 #: Spectra of the report: (title, quantity), each over the launch and after lock-up.
 SPECTRA = [("Longitudinal jerk spectrum", "jerk_x"), ("Vertical jerk spectrum", "jerk_z")]
 
 
-def _svg(fig: Any) -> str:
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight")
-    text = buf.getvalue()
-    return text[text.index("<svg"):]
-
-
 def study_figures(result: StudyResult) -> list[tuple[str, str]]:
-    """``(title, inline svg)`` of every time history and spectrum, all scenarios overlaid."""
-    import matplotlib
+    """``(title, inline svg)`` of every time history and spectrum: one panel per scenario,
+    stacked with shared axes, so that the scenarios read apart and compare on one scale.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Drawn with matplotlib's object API (no pyplot, no global style change); speeds in rpm,
+    vehicle speed in km/h, slip power in kW (:mod:`dctval.report.units`); spectra on a log
+    amplitude axis.
+    """
+    from dctval.report.figures import FONT, new_figure, style_axes, to_svg
+    from dctval.report.units import display_unit
 
-    plt.rcParams["svg.hashsalt"] = "dctval"  # reproducible ids in the SVG
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = [f"C{i}" for i in range(10)]
     figures = []
-    for title, ylabel, lines in HISTORIES:
-        fig, ax = plt.subplots(figsize=(8, 3.2))
-        for i, run in enumerate(result.runs):
+    n = len(result.runs)
+    height = 80 + 150 * n
+    for title, si_unit, lines in HISTORIES:
+        unit, factor = display_unit(si_unit)
+        fig, axes = new_figure(height, n, 1, sharex=True, sharey=True)
+        for i, (ax, run) in enumerate(zip(axes[:, 0], result.runs)):
             for quantity, style in lines:
                 if quantity not in run.recording.names:
                     continue
                 sig = run.recording[quantity]
-                ax.plot(sig.t, sig.values, style, color=colours[i % len(colours)], lw=0.8,
-                        alpha=0.8, label=run.name if style == "-" else None)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel(ylabel)
-        ax.set_title(title)
-        ax.grid(alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)
-        figures.append((title, _svg(fig)))
-        plt.close(fig)
+                t, v = _decimate(sig.t, sig.values * factor)
+                ax.plot(t, v, style, color=colours[i % len(colours)], lw=0.9)
+            style_axes(ax, "", f"[{unit}]")
+            ax.text(0.01, 0.92, run.name, transform=ax.transAxes, fontsize=FONT,
+                    va="top", color=colours[i % len(colours)], fontweight="bold")
+        axes[0, 0].set_title(title, fontsize=FONT + 1, loc="left")
+        axes[-1, 0].set_xlabel("time [s]", fontsize=FONT)
+        figures.append((title, to_svg(fig)))
     for title, quantity in SPECTRA:
         for window, caption in (("launch", "pedal onset to lock-up"),
                                 ("after", "lock-up to 2 s after")):
-            fig, ax = plt.subplots(figsize=(8, 3.2))
-            for i, run in enumerate(result.runs):
+            fig, axes = new_figure(height, n, 1, sharex=True, sharey=True)
+            for i, (ax, run) in enumerate(zip(axes[:, 0], result.runs)):
+                style_axes(ax, "", "[m/s³]")
+                ax.text(0.01, 0.92, run.name, transform=ax.transAxes, fontsize=FONT,
+                        va="top", color=colours[i % len(colours)], fontweight="bold")
                 if quantity not in run.recording.names:
                     continue
                 sig = run.recording[quantity]
@@ -78,18 +79,31 @@ def study_figures(result: StudyResult) -> list[tuple[str, str]]:
                 if inside.sum() < 16:
                     continue
                 f, a = amplitude_spectrum(sig.values[inside], sig.sample_rate)
-                keep = f <= 100.0
-                ax.plot(f[keep], a[keep], color=colours[i % len(colours)], lw=0.9,
-                        alpha=0.85, label=run.name)
-            ax.set_xlabel("frequency [Hz]")
-            ax.set_ylabel(f"amplitude of {quantity} [m/s³]")
-            ax.set_title(f"{title}, {caption} (Hann window)")
-            ax.grid(alpha=0.3)
-            if ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=8)
-            figures.append((f"{title}, {caption}", _svg(fig)))
-            plt.close(fig)
+                keep = (f <= 100.0) & (f > 0) & (a > 0)
+                ax.semilogy(f[keep], a[keep], color=colours[i % len(colours)], lw=0.9)
+            axes[0, 0].set_title(f"{title}, {caption} (Hann window, log amplitude)",
+                                 fontsize=FONT + 1, loc="left")
+            axes[-1, 0].set_xlabel("frequency [Hz]", fontsize=FONT)
+            figures.append((f"{title}, {caption}", to_svg(fig)))
     return figures
+
+
+def _decimate(t: np.ndarray, v: np.ndarray, points: int = 2000) -> tuple[np.ndarray,
+                                                                         np.ndarray]:
+    """At most ``points`` samples of a trace, keeping each bucket's min and max (so that
+    peaks survive) — keeps the inline SVG small."""
+    if t.size <= points:
+        return t, v
+    k = int(np.ceil(t.size / (points / 2)))
+    n = t.size // k * k
+    tb, vb = t[:n].reshape(-1, k), v[:n].reshape(-1, k)
+    lo, hi = vb.argmin(axis=1), vb.argmax(axis=1)
+    first = np.minimum(lo, hi)
+    second = np.maximum(lo, hi)
+    rows = np.arange(tb.shape[0])
+    tt = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
+    vv = np.column_stack([vb[rows, first], vb[rows, second]]).ravel()
+    return tt, vv
 
 
 def _window(run: Any, sig: Any, window: str) -> tuple[float, float]:
@@ -123,21 +137,26 @@ def render_study_html(result: StudyResult) -> str:
     env = Environment(loader=FileSystemLoader(template_dir()),
                       autoescape=select_autoescape(["html", "j2"]))
     template = env.get_template("study.html.j2")
+    from dctval.report.units import display_unit, to_display
+
     rows = [{"name": run.name, "note": run.note,
-             "values": [_fmt(run.kpis.get(k)) for k in TABLE_KPIS]} for run in result.runs]
+             "values": [_fmt(to_display(run.kpis.get(k), unit)[0])
+                        for k, (_, unit) in TABLE_KPIS.items()]} for run in result.runs]
+    shown = {k: (label, display_unit(unit)[0]) for k, (label, unit) in TABLE_KPIS.items()}
     return template.render(
-        result=result, kpis=TABLE_KPIS, rows=rows, figures=study_figures(result),
+        result=result, kpis=shown, rows=rows, figures=study_figures(result),
         version=__version__,
     )
 
 
 def write_study(result: StudyResult, out_dir: str | PathLike[str]) -> tuple[Path, Path]:
     """Write ``study.html`` and ``study.json`` into ``out_dir``; returns both paths."""
+    from dctval.report.encoding import write_json, write_text_atomic
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     html_path = out / "study.html"
     json_path = out / "study.json"
-    html_path.write_text(render_study_html(result), encoding="utf-8")
-    json_path.write_text(json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n",
-                         encoding="utf-8")
+    write_text_atomic(html_path, render_study_html(result))
+    write_json(result.to_dict(), json_path)
     return html_path, json_path

@@ -22,7 +22,7 @@ class LaunchComparison:
     Attributes
     ----------
     index
-        Launch number in the log (0-based).
+        Launch number in the log (0-based here; 1-based in ``to_dict`` and every output).
     start, end
         Measured onset and lock-up / cut-off [s, log clock].
     lockup
@@ -68,7 +68,7 @@ class LaunchComparison:
         """Every number of this launch."""
         s = self.scores
         return {
-            "index": self.index, "start": self.start, "end": self.end, "lockup": self.lockup,
+            "index": self.index + 1, "start": self.start, "end": self.end, "lockup": self.lockup,
             "onset_simulated": self.onset_simulated, "end_simulated": self.end_simulated,
             "lockup_simulated": self.lockup_simulated, "duration": self.duration,
             "verdict": self.verdict, "error": self.error, "timings": self.timings,
