@@ -111,6 +111,20 @@ def shift_events(t: np.ndarray, gear: np.ndarray) -> list[tuple[float, int, int]
     return [(float(tt[i]), int(g[i - 1]), int(g[i])) for i in change]
 
 
+def _event_line(fig: Any, x: float, text: str, color: str, dash: str, anchor: str) -> None:
+    """A vertical line through every panel (the x axes are matched) labelled once on top."""
+    fig.add_shape(type="line", x0=x, x1=x, xref="x", yref="paper", y0=0, y1=1,
+                  line={"color": color, "dash": dash, "width": 1.2})
+    fig.add_annotation(x=x, y=1.0, xref="x", yref="paper", text=text, showarrow=False,
+                       xanchor=anchor, yanchor="bottom", font={"size": FONT - 2,
+                                                               "color": color})
+
+
+def _f32(a: np.ndarray) -> np.ndarray:
+    """Values as float32 for the page (7 significant digits; half the bytes)."""
+    return np.asarray(a, dtype=np.float32)
+
+
 def traces_figure(comparison: Any, lockups: dict[str, float | None] | None = None) -> Any:
     """One figure, one panel per quantity present, sharing the time axis [s since onset].
 
@@ -141,7 +155,7 @@ def traces_figure(comparison: Any, lockups: dict[str, float | None] | None = Non
                     continue
                 name = f"{_NAMES.get(q, q.replace('_', ' '))}, {LABEL[side]}"
                 fig.add_scatter(
-                    x=t, y=sides[side][q] * factor, name=name, row=row, col=1,
+                    x=_f32(t), y=_f32(sides[side][q] * factor), name=name, row=row, col=1,
                     mode="lines", line={"color": COLORS[side], "width": 1.4,
                                         "dash": _DASH.get(k, "dot"),
                                         "shape": "hv" if q == "gear" else "linear"},
@@ -149,15 +163,12 @@ def traces_figure(comparison: Any, lockups: dict[str, float | None] | None = Non
         fig.update_yaxes(title_text=None, row=row, col=1)
     for side, t_lock in (lockups or {}).items():
         if _finite(t_lock):
-            fig.add_vline(x=t_lock, line={"color": COLORS[side], "dash": "dot", "width": 1.2},
-                          annotation_text=f"lock-up, {LABEL[side]}",
-                          annotation_font_size=FONT - 2, annotation_position="top left"
-                          if side == "measured" else "top right")
+            _event_line(fig, t_lock, f"lock-up, {LABEL[side]}", COLORS[side], "dot",
+                        "right" if side == "measured" else "left")
     gear = sides["measured"].get("gear")
     if gear is not None:
         for t_shift, g0, g1 in shift_events(t, gear):
-            fig.add_vline(x=t_shift, line={"color": "#6a3d9a", "dash": "dash", "width": 1},
-                          annotation_text=f"shift {g0}→{g1}", annotation_font_size=FONT - 2)
+            _event_line(fig, t_shift, f"shift {g0}→{g1}", "#6a3d9a", "dash", "left")
     fig.update_xaxes(title_text="time since launch onset [s]", row=len(panels), col=1)
     fig.update_layout(hovermode="x unified")
     _layout(fig, "Time histories, test vs model (zoom any panel: all follow)",
@@ -211,7 +222,7 @@ def spectrum_figure(aligned: Any, quantity: str, spectra_measured: dict,
         if positive.size:
             floor = min(floor, float(np.percentile(positive, 1)))
             top = max(top, float(positive.max()))
-        fig.add_scatter(x=f[sel], y=a[sel], mode="lines", name=LABEL[side],
+        fig.add_scatter(x=_f32(f[sel]), y=_f32(a[sel]), mode="lines", name=LABEL[side],
                         line={"color": COLORS[side], "width": 1.4},
                         hovertemplate="%{x:.2f} Hz: %{y:.3g} m/s³<extra>" + LABEL[side]
                         + "</extra>")
@@ -311,7 +322,8 @@ def campbell_figure(aligned: Any, quantity: str = "jerk_x", fmax: float = 150.0)
         f, n, level = data[side]
         sel = f <= fmax
         centres, z = campbell_map(level[sel], n, width, lo, hi)
-        fig.add_heatmap(x=centres, y=f[sel], z=z, coloraxis="coloraxis", row=1, col=col,
+        fig.add_heatmap(x=_f32(centres), y=_f32(f[sel]), z=_f32(z), coloraxis="coloraxis",
+                        row=1, col=col,
                         name=LABEL[side],
                         hovertemplate="%{x:.0f} rpm, %{y:.1f} Hz: %{z:.1f} dB<extra>"
                         + LABEL[side] + "</extra>")
@@ -352,14 +364,15 @@ def spectrogram_figure(aligned: Any, quantity: str = "jerk_x", fmax: float = 150
     for col, side in enumerate(sides, start=1):
         f, tf, level, nper = data[side]
         sel = f <= fmax
-        fig.add_heatmap(x=tf + aligned.t[0], y=f[sel], z=level[sel], coloraxis="coloraxis",
-                        row=1, col=col,
+        fig.add_heatmap(x=_f32(tf + aligned.t[0]), y=_f32(f[sel]), z=_f32(level[sel]),
+                        coloraxis="coloraxis", row=1, col=col,
                         hovertemplate="%{x:.2f} s, %{y:.1f} Hz: %{z:.1f} dB<extra>"
                         + LABEL[side] + "</extra>")
         series = getattr(aligned, side)
         if "engine_speed" in series:
             for order in ORDERS:
-                fig.add_scatter(x=aligned.t, y=order * series["engine_speed"] / (2 * math.pi),
+                fig.add_scatter(x=_f32(aligned.t),
+                                y=_f32(order * series["engine_speed"] / (2 * math.pi)),
                                 mode="lines", row=1, col=col, name=f"order {order}",
                                 line={"color": "white", "dash": "dash", "width": 1},
                                 showlegend=False,

@@ -36,7 +36,7 @@ def compared(model_log, tmp_path_factory):
     from dctval.app.compare import compare_log
 
     out = tmp_path_factory.mktemp("out")
-    result = compare_log(model_log, scenario="flat", out_dir=out, command="test")
+    result = compare_log(model_log, scenario="flat", output=out, command="test")
     return result, out
 
 
@@ -46,9 +46,12 @@ def test_compare_writes_all_four_outputs(compared):
     for name in ("report.html", "report.json", "junit.xml", "summary.md"):
         assert (out / name).is_file()
     html = (out / "report.html").read_text(encoding="utf-8")
-    assert not re.search(r"https?://", html)
-    assert "<script" not in html and "<link" not in html
-    assert all(s.startswith("data:") for s in re.findall(r'src="([^"]*)"', html))
+    # self-contained: plotly.js inline, nothing fetched (no <link>, no script src, no URL
+    # outside the inline library)
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", html, flags=re.S)
+    assert "<link" not in html and not re.findall(r"<script[^>]*\ssrc=", html)
+    assert not re.search(r"https?://", markup)
+    assert re.findall(r'<div id="launch1-traces"', html)
     validate_junit(ET.parse(out / "junit.xml").getroot())
     data = json.loads((out / "report.json").read_text(encoding="utf-8"))
     assert data == jsonable(result.to_dict())
@@ -136,9 +139,12 @@ def test_compare_on_the_bundled_sample_log(tmp_path):
     assert data["provenance"]["command"] == (f"dctval compare {SAMPLE} --fail-on never "
                                              f"-o {out}")
     html = (out / "report.html").read_text(encoding="utf-8")
-    assert not re.search(r"https?://", html)
-    # speeds, both jerks, both spectra and the test and model spectrograms, all inlined
-    assert len(re.findall(r'<img [^>]*src="data:image/png;base64,', html)) == 7
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", html, flags=re.S)
+    assert not re.search(r"https?://", markup)
+    # the linked time histories, both spectra, the Campbell map and the spectrograms
+    assert re.findall(r'<div id="(launch1-[a-z_]+)"', html) == [
+        "launch1-traces", "launch1-spectrum_jerk_x", "launch1-spectrum_jerk_z",
+        "launch1-campbell", "launch1-spectrogram"]
     assert data["log_sha256"] in html
     validate_junit(ET.parse(out / "junit.xml").getroot())
     # one testcase per criterion of the launch, each named after it

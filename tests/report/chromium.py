@@ -50,6 +50,7 @@ class PageResult:
 
     errors: list[str] = field(default_factory=list)
     figures: list[dict] = field(default_factory=list)
+    values: dict = field(default_factory=dict)
     png: bytes = b""
     title: str = ""
 
@@ -107,8 +108,13 @@ class _Pipe:
 
 
 def load_page(path: Path, width: int = 1400, height: int = 900, settle: float = 1.0,
-              timeout: float = 90.0) -> PageResult:
-    """Open ``path`` in headless Chromium and report errors, figures and a screenshot."""
+              timeout: float = 90.0, probes: dict[str, str] | None = None,
+              max_height: int = 16000) -> PageResult:
+    """Open ``path`` in headless Chromium and report errors, figures and a screenshot.
+
+    ``probes``: name → JavaScript expression, evaluated after loading into ``values``.
+    ``max_height``: the screenshot is cut there [px].
+    """
     binary = chromium_path()
     if binary is None:
         raise RuntimeError("chromium is not installed")
@@ -153,12 +159,16 @@ def load_page(path: Path, width: int = 1400, height: int = 900, settle: float = 
         out.title = pipe.send("Runtime.evaluate", {"expression": "document.title",
                                                    "returnByValue": True},
                               session=session)["result"].get("value", "")
+        for name, expression in (probes or {}).items():
+            got = pipe.send("Runtime.evaluate", {"expression": expression,
+                                                 "returnByValue": True}, session=session)
+            out.values[name] = got.get("result", {}).get("value")
         metrics = pipe.send("Page.getLayoutMetrics", session=session)
         full_h = int(metrics.get("cssContentSize", metrics.get("contentSize"))["height"])
         shot = pipe.send("Page.captureScreenshot",
                          {"format": "png", "captureBeyondViewport": True,
                           "clip": {"x": 0, "y": 0, "width": width,
-                                   "height": min(full_h, 16000), "scale": 1}},
+                                   "height": min(full_h, max_height), "scale": 1}},
                          session=session, timeout=timeout)
         out.png = base64.b64decode(shot["data"])
         for ev in pipe.events:
