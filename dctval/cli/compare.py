@@ -93,10 +93,9 @@ def compare_options(args: argparse.Namespace) -> dict:
         scenario = spec.names[0]          # a file keeps its name as the source
     else:
         scenario = list(spec.names) or None
-    for flag, path in (("--params", args.params), ("--tolerances", args.tolerances),
-                       *(("--dbc", d) for d in args.dbc or []), ("--map", args.map)):
+    for flag, path in (*(("--dbc", d) for d in args.dbc or []), ("--map", args.map)):
         if path is not None and not path.is_file():
-            raise InputError(path, "file not found", flag)
+            raise InputError(None, f"file not found: {path}", flag)
     if args.params is not None:
         from dctval.model.params_toml import load_params
 

@@ -179,3 +179,66 @@ def test_debug_shows_the_traceback(tmp_path) -> None:
 
     with pytest.raises(InputError, match="parameter file not found"):
         main(["--debug", "simulate", "--params", str(tmp_path / "none.toml")])
+
+
+# --- one command line (issue 15): bad options are one line and exit 2 before any work ---
+
+def test_compare_output_that_is_a_file(standstill_blf, tmp_path, capsys) -> None:
+    existing = tmp_path / "notes.txt"
+    existing.write_text("keep me\n", encoding="utf-8")
+    assert main(["compare", str(standstill_blf), "-o", str(existing)]) == 2
+    line = one_error_line(capsys)
+    assert line == (f"error: {existing}:-o/--output: exists and is not a folder; -o/--output "
+                    "names a folder for the reports")
+    assert existing.read_text(encoding="utf-8") == "keep me\n"
+    # also a folder below a file
+    assert main(["compare", str(standstill_blf), "-o", str(existing / "sub")]) == 2
+    assert one_error_line(capsys).startswith(f"error: {existing}:-o/--output: ")
+
+
+def test_report_unknown_scenario_is_one_line_before_any_work(tmp_path, capsys) -> None:
+    samples = Path(__file__).resolve().parents[2] / "logs_sample"
+    out = tmp_path / "out"
+    assert main(["report", str(samples), "--scenario", "road-Z", "-o", str(out)]) == 2
+    assert re.match(r"error: --scenario: unknown scenario 'road-Z'; known: ",
+                    one_error_line(capsys))
+    assert not out.exists()
+
+
+def test_report_missing_input_is_exit_2(tmp_path, capsys) -> None:
+    missing = tmp_path / "does_not_exist"
+    assert main(["report", str(missing), "-o", str(tmp_path / "out")]) == 2
+    assert one_error_line(capsys) == f"error: {missing}: no such file or folder"
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("argv", [["--scenario", "road-B+bogus"],
+                                  ["--scenario", "road-B", "--scenario", "bogus"]])
+def test_compare_combined_scenarios_checked_name_by_name(standstill_blf, tmp_path, capsys,
+                                                         argv) -> None:
+    assert main(["compare", str(standstill_blf), *argv, "-o", str(tmp_path / "o")]) == 2
+    assert "unknown scenario 'bogus'" in one_error_line(capsys)
+    assert not (tmp_path / "o").exists()
+
+
+def test_scenarios_plus_equals_separate_names(capsys) -> None:
+    assert main(["scenarios", "road-B+wet", "--json"]) == 0
+    joined = capsys.readouterr().out
+    assert main(["scenarios", "road-B", "wet", "--json"]) == 0
+    assert capsys.readouterr().out == joined
+    assert '"road_class": "B"' in joined and '"surface": "wet' in joined
+
+
+def test_study_takes_output_like_every_command() -> None:
+    from dctval.cli import build_parser
+
+    parser = build_parser()
+    for argv in (["study", "slope", "-o", "X"], ["study", "slope", "--output", "X"],
+                 ["study", "slope", "--out", "X"], ["compare", "l.blf", "--output", "X"],
+                 ["report", "d", "-o", "X"]):
+        assert str(parser.parse_args(argv).output) == "X", argv
+    for command in ("compare", "report", "study", "simulate"):
+        args = parser.parse_args([command] + (["x"] if command in ("compare", "report")
+                                              else []) + ["--scenario", "a", "--scenario",
+                                                          "b+c"])
+        assert args.scenario == ["a", "b+c"], command

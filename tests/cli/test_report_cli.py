@@ -163,3 +163,40 @@ def test_a_lost_worker_fails_only_its_log():
     assert isinstance(entry, FailedLog) and entry.log == "/d/run3.blf"
     assert entry.error.startswith("worker failed: BrokenProcessPool")
     assert _outcome(done, "/d/run4.blf") == "a CompareResult"
+
+
+def test_same_file_name_in_two_folders_told_apart(tmp_path, capsys):
+    logs = tmp_path / "campaign"
+    for day, seed in (("dayA", 1), ("dayB", 2)):
+        (logs / day).mkdir(parents=True)
+        write_standstill_log(logs / day / "run1.blf", seed=seed)
+    out = tmp_path / "out"
+    assert main(["report", str(logs), "-o", str(out), "--jobs", "1", "--no-figures"]) == 1
+    stdout = capsys.readouterr().out.splitlines()
+    # one line per log as it finishes, then the campaign's verdict
+    assert [line.split(":")[0] for line in stdout[:2]] == ["[1/2] dayA/run1.blf",
+                                                          "[2/2] dayB/run1.blf"]
+    assert stdout[-1] == "campaign verdict: fail (2 log(s): 2 fail)"
+    # output folders mirror the relative paths
+    for day in ("dayA", "dayB"):
+        assert (out / day / "run1_blf" / "report.json").is_file()
+    root = ET.parse(out / "junit.xml").getroot()
+    validate_junit(root)
+    suites = root.findall("testsuite")
+    assert [s.get("name") for s in suites] == ["dayA/run1.blf", "dayB/run1.blf"]
+    assert [s.find("testcase").get("classname") for s in suites] == ["dctval.dayA.run1",
+                                                                      "dctval.dayB.run1"]
+    index = (out / "index.html").read_text(encoding="utf-8")
+    assert ('href="dayA/run1_blf/report.html">dayA/run1.blf</a>' in index
+            and 'href="dayB/run1_blf/report.html">dayB/run1.blf</a>' in index)
+    assert "dayA/run1.blf" in (out / "summary.md").read_text(encoding="utf-8")
+
+
+def test_log_labels_of_files_given_one_by_one(tmp_path):
+    from dctval.app.campaign import log_labels
+
+    a, b = tmp_path / "x" / "dayA" / "run1.blf", tmp_path / "x" / "dayB" / "run1.blf"
+    c = tmp_path / "other.blf"
+    # given as files, not found in a folder: the shortest tail that tells them apart
+    assert log_labels([a, b, c], [a, b, c]) == ["dayA/run1.blf", "dayB/run1.blf",
+                                                "other.blf"]
