@@ -242,3 +242,35 @@ def test_study_takes_output_like_every_command() -> None:
                                               else []) + ["--scenario", "a", "--scenario",
                                                           "b+c"])
         assert args.scenario == ["a", "b+c"], command
+
+
+class _Terminal:
+    def __init__(self, tty: bool) -> None:
+        self.tty, self.text = tty, ""
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, text: str) -> int:
+        self.text += text
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+def test_first_run_compile_notice_on_a_terminal_only(tmp_path, monkeypatch) -> None:
+    import dctval.model
+    from dctval.cli._common import announce_compile
+
+    fake_model = tmp_path / "model"
+    (fake_model / "__pycache__").mkdir(parents=True)
+    monkeypatch.setattr(dctval.model, "__file__", str(fake_model / "__init__.py"))
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    pipe, tty = _Terminal(False), _Terminal(True)
+    assert not announce_compile(pipe) and pipe.text == ""          # CI logs stay clean
+    assert announce_compile(tty)
+    assert "compiling the model (first run only" in tty.text
+    (fake_model / "__pycache__" / "integrate.rk4_chunk-189.py311.nbi").touch()
+    again = _Terminal(True)
+    assert not announce_compile(again) and again.text == ""        # cached: silent

@@ -153,3 +153,35 @@ def test_compare_on_the_bundled_sample_log(tmp_path):
     assert [c.get("name") for c in cases] == [f"launch 1: {k}" for k in keys]
     summary = (out / "summary.md").read_text(encoding="utf-8")
     assert "launch_road_b.blf" in summary and "road-B" in summary
+
+
+@pytest.mark.slow
+def test_compare_log_writes_nowhere_unless_asked(model_log, tmp_path, monkeypatch):
+    import shutil
+
+    from dctval.app.compare import compare_log
+
+    work = tmp_path / "cwd"
+    work.mkdir()
+    log = work / "run8.blf"
+    shutil.copy(model_log, log)
+    (work / "run8.scenario.toml").write_text(
+        '[scenario]\nnames = ["flat"]\n\n[test]\nvehicle = "prototype P3"\n'
+        'vin = "WVWZZZ1KZAW000001"\ndriver = "A. Tester"\n', encoding="utf-8")
+    monkeypatch.chdir(work)
+    result = compare_log(log)
+    assert sorted(p.name for p in work.iterdir()) == ["run8.blf", "run8.scenario.toml"]
+    # launches are numbered from 1 in every output, the JSON included
+    assert [launch["index"] for launch in result.to_dict()["launches"]] == [1]
+    # the sidecar's [test] table identifies the test at the top of the report
+    assert result.provenance["test"] == {"vehicle": "prototype P3",
+                                         "vin": "WVWZZZ1KZAW000001", "driver": "A. Tester"}
+    out = tmp_path / "out"
+    compare_log(log, output=out, figures=False)
+    html = (out / "report.html").read_text(encoding="utf-8")
+    head = html[:html.index("Scenario and parameters")]
+    assert "WVWZZZ1KZAW000001" in head and "prototype P3" in head
+    assert "2024-06-12 09:3" in head                        # the log's own start, UTC
+    assert result.log_sha256 in head
+    assert json.loads((out / "report.json").read_text(encoding="utf-8"))[
+        "launches"][0]["index"] == 1
