@@ -121,6 +121,9 @@ def run(args: argparse.Namespace) -> int:
     options = compare_options(args)
     if not args.log.is_file():
         raise InputError(args.log, "log file not found")
+    from dctval.cli._common import announce_compile
+
+    announce_compile()
     result = compare_log(args.log, output=args.output, **options)
     for launch in result.launches:
         if launch.error:

@@ -73,6 +73,9 @@ def run(args: argparse.Namespace) -> int:
     def done(i: int, total: int, entry) -> None:
         print(f"[{i}/{total}] {entry_line(entry)}", flush=True)
 
+    from dctval.cli._common import announce_compile
+
+    announce_compile()
     campaign = run_campaign(args.inputs, args.output, jobs=args.jobs,
                             scheduler=args.scheduler, options=options, on_done=done)
     print(f"{len(campaign.entries)} log(s) in {campaign.wall_time:.1f} s; index: "
