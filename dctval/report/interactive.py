@@ -239,12 +239,14 @@ def spectrum_figure(aligned: Any, quantity: str, spectra_measured: dict,
                                 hovertemplate=text + "<extra></extra>", showlegend=True)
                 labels.append((fp, ap, f"{what} {fp:.1f} Hz", COLORS[side]))
     fig.add_vrect(x0=MOUNT_BAND[0], x1=MOUNT_BAND[1], fillcolor="#bbbbbb", opacity=0.25,
-                  line_width=0, annotation_text="mount band", annotation_position="top left",
+                  line_width=0, annotation_text="mount band",
+                  annotation_position="bottom left",
                   annotation_font_size=FONT - 2)
     lo, hi = spectra_measured.get("order2_band_low"), spectra_measured.get("order2_band_high")
     if _finite(lo, hi) and lo < fmax:
         fig.add_vrect(x0=lo, x1=min(hi, fmax), fillcolor="#f4a460", opacity=0.2, line_width=0,
-                      annotation_text="order-2 sweep (test)", annotation_position="top right",
+                      annotation_text="order-2 sweep (test)",
+                      annotation_position="bottom right",
                       annotation_font_size=FONT - 2)
     rows = spread_labels([x for x, *_ in labels], min_gap=0.12 * fmax)
     for (x, y, text, color), row in zip(labels, rows):
@@ -314,7 +316,10 @@ def campbell_figure(aligned: Any, quantity: str = "jerk_x", fmax: float = 150.0)
     lo, hi = float(np.nanmin(all_n)), float(np.nanmax(all_n))
     if not hi > lo:
         return None
-    width = max(10.0, (hi - lo) / 80)
+    # about three spectrogram frames per speed bin (a launch gives a few dozen frames), so
+    # that the map has no gaps where the speed sweeps fast
+    frames = min(d[1].size for d in data.values())
+    width = max(10.0, (hi - lo) / min(80, max(8, frames // 3)))
     vmax = max(float(np.max(d[2])) for d in data.values())
     fig = make_subplots(rows=1, cols=len(sides), shared_yaxes=True, horizontal_spacing=0.04,
                         subplot_titles=[f"{LABEL[s]}" for s in sides])
