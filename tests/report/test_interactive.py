@@ -176,3 +176,16 @@ def test_failure_summary_lists_every_failed_and_warned_criterion():
     slip = next(r for r in rows if r["key"] == "kpi.slip_work_rel")
     assert slip["value"] == "0.3333" and slip["limit"] == "pass ≤ 0.2, warn ≤ 0.4"
     assert slip["anchor"] == "launch1-kpi.slip_work_rel"
+
+
+def test_one_json_encoder_for_every_output():
+    """Every JSON that dctval writes or prints goes through dctval.report.encoding."""
+    import ast
+
+    users = []
+    for path in (ROOT / "dctval").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Attribute) and node.attr in ("dump", "dumps")
+                    and isinstance(node.value, ast.Name) and node.value.id == "json"):
+                users.append(path.relative_to(ROOT).as_posix())
+    assert users == ["dctval/report/encoding.py"]
