@@ -153,9 +153,16 @@ def load_page(path: Path, width: int = 1400, height: int = 900, settle: float = 
         pipe.send("Page.navigate", {"url": Path(path).resolve().as_uri()}, session=session)
         pipe.wait_event("Page.loadEventFired", timeout=timeout)
         time.sleep(settle)
-        res = pipe.send("Runtime.evaluate", {"expression": _FIGURE_PROBE,
-                                             "returnByValue": True}, session=session)
-        out.figures = res.get("result", {}).get("value") or []
+        # poll until the figures stop changing (a slow machine draws heat maps later)
+        deadline, previous = time.monotonic() + 30.0, None
+        while True:
+            res = pipe.send("Runtime.evaluate", {"expression": _FIGURE_PROBE,
+                                                 "returnByValue": True}, session=session)
+            out.figures = res.get("result", {}).get("value") or []
+            if out.figures == previous or time.monotonic() > deadline:
+                break
+            previous = out.figures
+            time.sleep(0.5)
         out.title = pipe.send("Runtime.evaluate", {"expression": "document.title",
                                                    "returnByValue": True},
                               session=session)["result"].get("value", "")
