@@ -91,22 +91,51 @@ def find_logs(inputs: Sequence[str | PathLike[str]]) -> list[Path]:
     return logs
 
 
-def _report_dir_names(logs: list[Path]) -> list[str]:
-    """A unique folder name per log: its file name with every character but letters, digits,
-    ``-`` and ``_`` as ``_`` (``run1.blf`` → ``run1_blf``; nothing a shell, a URL or Windows
-    reads specially), numbered when names repeat."""
+def log_labels(logs: list[Path], inputs: Sequence[str | PathLike[str]]) -> list[str]:
+    """A unique, readable name per log: its path relative to the folder it was found in
+    (``dayA/run1.blf``), or its file name when given as a file; when two names still
+    coincide, the shortest distinguishing tail of their absolute paths."""
+    folders = [Path(i).resolve() for i in inputs if Path(i).is_dir()]
+    labels = []
+    for log in logs:
+        absolute = log.resolve()
+        base = next((absolute.relative_to(f) for f in folders
+                     if absolute.is_relative_to(f)), Path(absolute.name))
+        labels.append(base.as_posix())
+    for label in set(labels):
+        clashes = [j for j, other in enumerate(labels) if other == label]
+        if len(clashes) > 1:
+            parts = [logs[j].resolve().parts for j in clashes]
+            depth = 1
+            while depth < max(len(p) for p in parts) and len(
+                    {"/".join(p[-depth:]) for p in parts}) < len(parts):
+                depth += 1
+            for j, p in zip(clashes, parts):
+                labels[j] = "/".join(p[-depth:])
+    return labels
+
+
+def _safe(part: str) -> str:
+    """``part`` with every character but ASCII letters, digits, ``-`` and ``_`` as ``_``
+    (nothing a shell, a URL or Windows reads specially)."""
+    return "".join(ch if (ch.isascii() and ch.isalnum()) or ch in "-_" else "_" for ch in part)
+
+
+def _report_dir_names(labels: list[str]) -> list[str]:
+    """A unique report folder per log, mirroring its label with every segment made safe:
+    ``dayA/run1.blf`` → ``dayA/run1_blf``; numbered when names repeat."""
     names: list[str] = []
     seen: dict[str, int] = {}
-    for log in logs:
-        base = "".join(ch if (ch.isascii() and ch.isalnum()) or ch in "-_" else "_"
-                       for ch in log.name)
+    for label in labels:
+        parts = [p for p in label.split("/") if p not in ("", ".", "..")]
+        base = "/".join(_safe(part) or "_" for part in parts)
         n = seen.get(base, 0)
         seen[base] = n + 1
         names.append(base if n == 0 else f"{base}-{n + 1}")
     return names
 
 
-def run_one(log: str, out_dir: str, options: dict[str, Any]) -> Any:
+def run_one(log: str, out_dir: str, options: dict[str, Any], label: str | None = None) -> Any:
     """Compare one log into ``out_dir``; a failure becomes a ``FailedLog`` (never raises).
 
     Runs in a worker process; the aligned arrays are dropped from the returned result to keep
@@ -115,14 +144,20 @@ def run_one(log: str, out_dir: str, options: dict[str, Any]) -> Any:
     from dctval.app.compare import compare_log
     from dctval.report.junit import FailedLog
 
+    options = dict(options)
+    if options.get("figures", True) and "plotly_src" not in options:
+        # out_dir mirrors the label's folders below the campaign folder (dayA/run1_blf)
+        root = Path(out_dir).parents[len(Path(label or "x").parts) - 1]
+        options["plotly_src"] = Path(os.path.relpath(root / "plotly.min.js", out_dir)
+                                     ).as_posix()
     try:
-        result = compare_log(log, out_dir=out_dir, progress=False, **options)
+        result = compare_log(log, output=out_dir, progress=False, label=label, **options)
     except Exception as exc:  # noqa: BLE001 - one bad log must not end the batch
         from dctval.core.errors import DctvalError
 
         text = str(exc) if isinstance(exc, (DctvalError, OSError)) else (
             f"internal error {type(exc).__name__}: {exc}")
-        return FailedLog(str(log), text)
+        return FailedLog(str(log), text, label)
     for launch in result.launches:
         launch.aligned = None
     return result
@@ -131,8 +166,8 @@ def run_one(log: str, out_dir: str, options: dict[str, Any]) -> Any:
 def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[str] = "reports",
                  *, jobs: int | None = None, scheduler: str | None = None,
                  options: dict[str, Any] | None = None, progress: bool | None = None,
-                 force: bool = False, worker: Callable[..., Any] | None = None
-                 ) -> CampaignResult:
+                 force: bool = False, worker: Callable[..., Any] | None = None,
+                 on_done: Callable[[int, int, Any], None] | None = None) -> CampaignResult:
     """Compare every log and write the campaign outputs.
 
     Parameters
@@ -140,10 +175,11 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
     inputs
         Log files and/or folders of logs.
     out_dir
-        Output folder: ``index.html``, ``junit.xml``, ``summary.md`` and one sub-folder per
-        log with its report. The whole campaign is written into a staging folder next to it
-        and switched in as one set, with the marker ``dctval-run.json`` written last
-        (:mod:`dctval.core.atomic`).
+        Output folder: ``index.html``, ``junit.xml``, ``summary.md``, ``plotly.min.js`` (once
+        for every report) and one sub-folder per log with its report, mirroring the log's
+        path relative to its input folder. The whole campaign is written into a staging folder
+        next to it and switched in as one set, with the marker ``dctval-run.json`` written
+        last (:mod:`dctval.core.atomic`).
     jobs
         Worker processes (default: all cores); 1 runs in this process.
     scheduler
@@ -157,8 +193,11 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
         Replace an earlier run in ``out_dir`` (see :func:`dctval.core.atomic.plan_output_dir`;
         checked before any log is read).
     worker
-        The function run per log, ``worker(log, out_dir, options)`` (default
+        The function run per log, ``worker(log, out_dir, options, label)`` (default
         :func:`run_one`); module-level, so that it pickles to the worker processes.
+    on_done
+        Called as ``on_done(done, total, entry)`` when each log finishes (``entry`` a
+        ``CompareResult`` or ``FailedLog``), e.g. to print a line per log.
     """
     from dctval import __version__
     from dctval.core.atomic import plan_output_dir, write_text
@@ -173,25 +212,37 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
     plan = plan_output_dir(out, force=force)
     if plan.note:
         print(f"note: {plan.note}", file=sys.stderr)
-    names = _report_dir_names(logs)
+    labels = log_labels(logs, inputs)
+    names = _report_dir_names(labels)
     options = dict(options or {})
     options.pop("force", None)      # applies to the campaign folder, not to each log's
     worker = worker or run_one
     marker = {"kind": "campaign", "dctval_version": __version__,
               "command": options.get("command"), "logs": [str(log) for log in logs]}
     with plan.stage(marker) as staging:
-        tasks = [(str(log), str(staging / name)) for log, name in zip(logs, names)]
+        if options.get("figures", True):
+            from dctval.report.interactive import write_plotly_js
+
+            write_plotly_js(staging)            # once for every report of the campaign
+        tasks = [(str(log), str(staging / name), label)
+                 for log, name, label in zip(logs, names, labels)]
         results: list[Any] = [None] * len(tasks)
         with Progress(len(tasks), "report", enabled=progress) as bar:
+
+            def finished(i: int, entry: Any) -> None:
+                results[i] = entry
+                bar.update()
+                if on_done is not None:
+                    on_done(sum(r is not None for r in results), len(tasks), entry)
+
             if scheduler:
-                _run_dask(scheduler, tasks, options, results, bar, worker)
+                _run_dask(scheduler, tasks, options, finished, worker)
             elif (jobs or os.cpu_count() or 1) <= 1 or len(tasks) == 1:
-                for i, (log, sub) in enumerate(tasks):
-                    results[i] = worker(log, sub, options)
-                    bar.update()
+                for i, (log, sub, label) in enumerate(tasks):
+                    finished(i, worker(log, sub, options, label))
             else:
                 workers = min(jobs or os.cpu_count() or 1, len(tasks))
-                _run_pool(workers, tasks, options, results, bar, worker)
+                _run_pool(workers, tasks, options, finished, worker)
         links = [None if isinstance(r, FailedLog) else f"{name}/report.html"
                  for r, name in zip(results, names)]
         entries = list(zip(results, links))
@@ -204,8 +255,8 @@ def run_campaign(inputs: Sequence[str | PathLike[str]], out_dir: str | PathLike[
     return campaign
 
 
-def _run_pool(workers: int, tasks: list[tuple[str, str]], options: dict[str, Any],
-              results: list[Any], bar: Any, worker: Callable[..., Any]) -> None:
+def _run_pool(workers: int, tasks: list[tuple[str, str, str]], options: dict[str, Any],
+              finished: Callable[[int, Any], None], worker: Callable[..., Any]) -> None:
     """Run ``tasks`` on a process pool; a worker process that dies fails only its own log.
 
     At most ``workers`` logs are in flight, so a pool that breaks (a worker killed, out of
@@ -229,25 +280,25 @@ def _run_pool(workers: int, tasks: list[tuple[str, str]], options: dict[str, Any
                 if suspects:
                     if not inflight:
                         i = suspects.popleft()
-                        inflight[pool.submit(worker, *tasks[i], options)] = i
+                        inflight[pool.submit(worker, *tasks[i][:2], options, tasks[i][2])] = i
                         alone = True
                 else:
                     alone = False
                     while pending and len(inflight) < workers:
                         i = pending.popleft()
-                        inflight[pool.submit(worker, *tasks[i], options)] = i
+                        inflight[pool.submit(worker, *tasks[i][:2], options, tasks[i][2])] = i
                 done, _ = wait(inflight, return_when=FIRST_COMPLETED)
                 for fut in done:
                     i = inflight.pop(fut)
                     try:
-                        results[i] = fut.result()
+                        entry = fut.result()
                     except BrokenProcessPool:
                         lost.append(i)
                         continue
                     except Exception as exc:  # noqa: BLE001 - e.g. a result that won't unpickle
-                        results[i] = FailedLog(tasks[i][0], f"worker failed: "
-                                               f"{type(exc).__name__}: {exc}")
-                    bar.update()
+                        entry = FailedLog(tasks[i][0], f"worker failed: "
+                                          f"{type(exc).__name__}: {exc}", tasks[i][2])
+                    finished(i, entry)
             if lost:
                 # every future still in flight on a broken pool is lost with it
                 lost.extend(inflight.values())
@@ -257,16 +308,15 @@ def _run_pool(workers: int, tasks: list[tuple[str, str]], options: dict[str, Any
             continue
         if alone:
             (i,) = lost
-            results[i] = FailedLog(tasks[i][0], "worker process died while comparing this "
-                                   "log (killed, out of memory or crashed; it died again when "
-                                   "run alone); the other logs were compared")
-            bar.update()
+            finished(i, FailedLog(tasks[i][0], "worker process died while comparing this log "
+                                  "(killed, out of memory or crashed; it died again when run "
+                                  "alone); the other logs were compared", tasks[i][2]))
         else:
             suspects.extend(sorted(lost))
 
 
-def _run_dask(address: str, tasks: list[tuple[str, str]], options: dict[str, Any],
-              results: list[Any], bar: Any, worker: Callable[..., Any]) -> None:
+def _run_dask(address: str, tasks: list[tuple[str, str, str]], options: dict[str, Any],
+              finished: Callable[[int, Any], None], worker: Callable[..., Any]) -> None:
     try:
         from distributed import Client
         from distributed import as_completed as dask_completed
@@ -274,15 +324,15 @@ def _run_dask(address: str, tasks: list[tuple[str, str]], options: dict[str, Any
         raise InputError(None, "--scheduler needs dask distributed: pip install "
                          "'dctval[dask]'") from None
     with Client(address) as client:
-        futures = [client.submit(worker, log, sub, options, pure=False) for log, sub in tasks]
+        futures = [client.submit(worker, log, sub, options, label, pure=False)
+                   for log, sub, label in tasks]
         index = {f.key: i for i, f in enumerate(futures)}
         for fut in dask_completed(futures):
             i = index[fut.key]
-            results[i] = _outcome(fut, tasks[i][0])
-            bar.update()
+            finished(i, _outcome(fut, tasks[i][0], tasks[i][2]))
 
 
-def _outcome(future: Any, log: str) -> Any:
+def _outcome(future: Any, log: str, label: str | None = None) -> Any:
     """A finished future's result; a worker that died (killed, out of memory) fails its log.
 
     :func:`run_one` never raises, so an exception here is the worker process itself lost.
@@ -292,4 +342,4 @@ def _outcome(future: Any, log: str) -> Any:
     try:
         return future.result()
     except Exception as exc:  # noqa: BLE001 - one lost worker must not end the batch
-        return FailedLog(log, f"worker failed: {type(exc).__name__}: {exc}")
+        return FailedLog(log, f"worker failed: {type(exc).__name__}: {exc}", label)

@@ -224,10 +224,12 @@ def compare_launch(rec: Recording, launch: Any, scenario: Any, params: Any,
 
 def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: Any = None,
                 scenario: Any = None, params: Any = None, tolerances: Any = None,
-                out_dir: str | PathLike[str] | None = "reports", rate: float = 500.0,
+                output: str | PathLike[str] | None = None, rate: float = 500.0,
                 command: str | None = None, figures: bool = True,
-                progress: bool | None = None, force: bool = False) -> CompareResult:
-    """Compare a test log with the model, launch by launch, and write the reports.
+                progress: bool | None = None, force: bool = False,
+                label: str | None = None, plotly_src: str | None = None,
+                out_dir: str | PathLike[str] | None = None) -> CompareResult:
+    """Compare a test log with the model, launch by launch; write the reports if asked.
 
     Parameters
     ----------
@@ -244,9 +246,9 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
         ``None`` (bundled preset), a TOML file or a ``VehicleParams``.
     tolerances
         ``None`` (bundled defaults), a TOML file, or a dict from ``load_tolerances``.
-    out_dir
+    output
         Folder for ``report.html``, ``report.json``, ``junit.xml`` and ``summary.md``;
-        ``None`` writes nothing.
+        ``None`` (default) writes nothing and only returns the result.
     rate
         Rate of the comparison grid [Hz].
     command
@@ -256,11 +258,20 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     progress
         Progress bar on a terminal.
     force
-        Replace an earlier run's outputs in ``out_dir``. Without it an earlier run is an
+        Replace an earlier run's outputs in ``output``. Without it an earlier run is an
         ``InputError`` (raised before any work), except in the default ``reports/`` where
         it is replaced with a note on stderr; a folder holding other files is always
         refused (:func:`dctval.core.atomic.plan_output_dir`). The outputs are switched in
         as one set (:func:`dctval.report.write_outputs`).
+    label
+        The log's name in the reports (a campaign passes its path relative to the inputs,
+        so that ``dayA/run1.blf`` and ``dayB/run1.blf`` are told apart); default the file
+        name.
+    plotly_src
+        Link this plotly.js from the HTML instead of inlining it (a campaign's
+        ``../plotly.min.js``).
+    out_dir
+        Old name of ``output``.
     """
     from dctval import __version__
     from dctval.core.progress import Progress
@@ -272,11 +283,12 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     log_path = Path(log_path)
     if not log_path.is_file():
         raise InputError(log_path, "log file not found")
-    if out_dir is not None:
+    output = output if output is not None else out_dir
+    if output is not None:
         from dctval.core.atomic import plan_output_dir
 
         # a folder that must not be replaced fails before any decoding
-        plan = plan_output_dir(out_dir, force=force)
+        plan = plan_output_dir(output, force=force)
         if plan.note:
             print(f"note: {plan.note}", file=sys.stderr)
     # bad tolerance files and unknown scenario names fail before any decoding
@@ -304,6 +316,8 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "python": sys.version.split()[0],
         "log_start": min((float(s.t[0]) for s in rec if len(s)), default=0.0),
+        "label": label or log_path.name,
+        "test": sidecar_test_table(log_path),
     }
     tic = time.perf_counter()
     launches = detect_launches(rec)
@@ -346,11 +360,29 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
             result.launches.append(comparison)
             bar.update()
     result.timings = timings
-    if out_dir is not None:
+    output = output if output is not None else out_dir
+    if output is not None:
         from dctval.report import write_outputs
 
-        write_outputs(result, out_dir, figures=figures, force=True)
+        write_outputs(result, output, figures=figures, force=True, plotly_src=plotly_src,
+                      title=result.provenance["label"])
     return result
+
+
+def sidecar_test_table(log_path: Path) -> dict[str, Any]:
+    """The ``[test]`` table of the log's sidecar (test and vehicle identifiers: driver,
+    vehicle, VIN, test id …), shown at the top of the report; empty when there is none."""
+    import tomllib
+
+    side = sidecar_path(log_path)
+    if side is None:
+        return {}
+    try:
+        data = tomllib.loads(side.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError):
+        return {}                      # load_scenario reports a broken sidecar with its line
+    table = data.get("test", {})
+    return {str(k): v for k, v in table.items()} if isinstance(table, dict) else {}
 
 
 def _dbc_list(dbc: Any) -> list[Path] | None:

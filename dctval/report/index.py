@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import datetime as _dt
 from os import PathLike
-from pathlib import Path
 from typing import Any
 
-from dctval.report.junit import FailedLog
+from dctval.report.junit import FailedLog, log_label
 from dctval.validate.results import VERDICT_LABELS
 from dctval.validate.score import RATED
 
@@ -38,12 +37,12 @@ def href(path: str) -> str:
 
 def _row(result: Any, link: str | None) -> dict[str, Any]:
     if isinstance(result, FailedLog):
-        return {"name": Path(result.log).name, "link": None, "verdict": "error",
+        return {"name": log_label(result), "link": None, "verdict": "error",
                 "verdict_label": "error",
                 "scenario": "–", "source": "–", "launches": "–",
                 "counts": {"pass": "–", "warn": "–", "fail": "–", "skip": "–"},
                 "ratings": [{"text": "–", "grade": ""} for _ in RATED], "error": result.error}
-    return {"name": Path(result.log).name, "link": href(link) if link else None,
+    return {"name": log_label(result), "link": href(link) if link else None,
             "verdict": result.verdict, "verdict_label": result.verdict_label,
             "scenario": result.scenario.get("name", "?"), "source": result.scenario_source,
             "launches": len(result.launches), "counts": result.verdict_counts(),

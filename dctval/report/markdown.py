@@ -4,11 +4,10 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 from dctval.report.index import href
-from dctval.report.junit import FailedLog
+from dctval.report.junit import FailedLog, log_label
 from dctval.validate.score import format_value
 
 _ICON = {"pass": "✅ pass", "pass_incomplete": "⚠️ pass, data incomplete", "warn": "⚠️ warn",
@@ -64,10 +63,14 @@ def _f(x: Any, digits: int = 3) -> str:
     return f"{x:.{digits}g}"
 
 
-def result_markdown(result: Any, link: str | None = None, level: int = 2) -> str:
-    """Markdown for one comparison: verdict, ISO 18571 ratings, non-passing criteria."""
+def result_markdown(result: Any, link: str | None = None, level: int = 2,
+                    images: dict[int, str] | None = None) -> str:
+    """Markdown for one comparison: verdict, ISO 18571 ratings, non-passing criteria.
+
+    ``images`` maps launch index → a static PNG of that launch to show (relative link).
+    """
     h = "#" * level
-    title = _title(Path(result.log).name, link)
+    title = _title(log_label(result), link)
     if isinstance(result, FailedLog):
         return f"{h} {title}: ❌ error\n\n{md_text(result.error)}\n"
     lines = [f"{h} {title}: {_verdict(result)}", "",
@@ -80,6 +83,8 @@ def result_markdown(result: Any, link: str | None = None, level: int = 2) -> str
     for launch in result.launches:
         lines.append(f"**Launch {launch.index + 1}** ({_ICON[launch.verdict]})")
         lines.append("")
+        if images and launch.index in images:
+            lines += [f"![launch {launch.index + 1}]({images[launch.index]})", ""]
         if launch.error:
             lines.append(f"error: {md_text(launch.error)}")
             lines.append("")
@@ -110,7 +115,7 @@ def campaign_markdown(entries: list[tuple[Any, str | None]]) -> str:
              "| log | verdict | scenario | launches | pass | warn | fail | skip |",
              "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |"]
     for result, link in entries:
-        cell = _title(Path(result.log).name, link)
+        cell = _title(log_label(result), link)
         if isinstance(result, FailedLog):
             lines.append(f"| {cell} | ❌ error | – | – | – | – | – | – |")
             continue

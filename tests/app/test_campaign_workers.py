@@ -24,7 +24,7 @@ from dctval.report.junit import FailedLog  # noqa: E402
 KILLER = "killer"
 
 
-def dying_worker(log: str, out_dir: str, options: dict) -> object:
+def dying_worker(log: str, out_dir: str, options: dict, label: str | None = None) -> object:
     """:func:`run_one`, but the process kills itself (``os._exit`` or SIGKILL) for a log
     named ``*killer*``; every call is recorded as a file in ``options["calls"]``."""
     options = dict(options)
@@ -36,7 +36,7 @@ def dying_worker(log: str, out_dir: str, options: dict) -> object:
         if how == "exit":
             os._exit(1)
         os.kill(os.getpid(), signal.SIGKILL)
-    return run_one(log, out_dir, options)
+    return run_one(log, out_dir, options, label)
 
 
 @pytest.fixture(scope="module")

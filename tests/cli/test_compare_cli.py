@@ -36,7 +36,7 @@ def compared(model_log, tmp_path_factory):
     from dctval.app.compare import compare_log
 
     out = tmp_path_factory.mktemp("out")
-    result = compare_log(model_log, scenario="flat", out_dir=out, command="test")
+    result = compare_log(model_log, scenario="flat", output=out, command="test")
     return result, out
 
 
@@ -46,9 +46,12 @@ def test_compare_writes_all_four_outputs(compared):
     for name in ("report.html", "report.json", "junit.xml", "summary.md"):
         assert (out / name).is_file()
     html = (out / "report.html").read_text(encoding="utf-8")
-    assert not re.search(r"https?://", html)
-    assert "<script" not in html and "<link" not in html
-    assert all(s.startswith("data:") for s in re.findall(r'src="([^"]*)"', html))
+    # self-contained: plotly.js inline, nothing fetched (no <link>, no script src, no URL
+    # outside the inline library)
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", html, flags=re.S)
+    assert "<link" not in html and not re.findall(r"<script[^>]*\ssrc=", html)
+    assert not re.search(r"https?://", markup)
+    assert re.findall(r'<div id="launch1-traces"', html)
     validate_junit(ET.parse(out / "junit.xml").getroot())
     data = json.loads((out / "report.json").read_text(encoding="utf-8"))
     assert data == jsonable(result.to_dict())
@@ -136,9 +139,12 @@ def test_compare_on_the_bundled_sample_log(tmp_path):
     assert data["provenance"]["command"] == (f"dctval compare {SAMPLE} --fail-on never "
                                              f"-o {out}")
     html = (out / "report.html").read_text(encoding="utf-8")
-    assert not re.search(r"https?://", html)
-    # speeds, both jerks, both spectra and the test and model spectrograms, all inlined
-    assert len(re.findall(r'<img [^>]*src="data:image/png;base64,', html)) == 7
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", html, flags=re.S)
+    assert not re.search(r"https?://", markup)
+    # the linked time histories, both spectra, the Campbell map and the spectrograms
+    assert re.findall(r'<div id="(launch1-[a-z_]+)"', html) == [
+        "launch1-traces", "launch1-spectrum_jerk_x", "launch1-spectrum_jerk_z",
+        "launch1-campbell", "launch1-spectrogram"]
     assert data["log_sha256"] in html
     validate_junit(ET.parse(out / "junit.xml").getroot())
     # one testcase per criterion of the launch, each named after it
@@ -148,3 +154,35 @@ def test_compare_on_the_bundled_sample_log(tmp_path):
                                               + [f"launch 1: {k}" for k in keys])
     summary = (out / "summary.md").read_text(encoding="utf-8")
     assert "launch_road_b.blf" in summary and "road-B" in summary
+
+
+@pytest.mark.slow
+def test_compare_log_writes_nowhere_unless_asked(model_log, tmp_path, monkeypatch):
+    import shutil
+
+    from dctval.app.compare import compare_log
+
+    work = tmp_path / "cwd"
+    work.mkdir()
+    log = work / "run8.blf"
+    shutil.copy(model_log, log)
+    (work / "run8.scenario.toml").write_text(
+        '[scenario]\nnames = ["flat"]\n\n[test]\nvehicle = "prototype P3"\n'
+        'vin = "WVWZZZ1KZAW000001"\ndriver = "A. Tester"\n', encoding="utf-8")
+    monkeypatch.chdir(work)
+    result = compare_log(log)
+    assert sorted(p.name for p in work.iterdir()) == ["run8.blf", "run8.scenario.toml"]
+    # launches are numbered from 1 in every output, the JSON included
+    assert [launch["index"] for launch in result.to_dict()["launches"]] == [1]
+    # the sidecar's [test] table identifies the test at the top of the report
+    assert result.provenance["test"] == {"vehicle": "prototype P3",
+                                         "vin": "WVWZZZ1KZAW000001", "driver": "A. Tester"}
+    out = tmp_path / "out"
+    compare_log(log, output=out, figures=False)
+    html = (out / "report.html").read_text(encoding="utf-8")
+    head = html[:html.index("Scenario and parameters")]
+    assert "WVWZZZ1KZAW000001" in head and "prototype P3" in head
+    assert "2024-06-12 09:3" in head                        # the log's own start, UTC
+    assert result.log_sha256 in head
+    assert json.loads((out / "report.json").read_text(encoding="utf-8"))[
+        "launches"][0]["index"] == 1
