@@ -252,7 +252,7 @@ def calibrate(logs: Sequence[str | PathLike[str]], free: Sequence[str | FreePara
     from dctval.app.params_writer import write_text_atomic
     from dctval.core.progress import Progress
     from dctval.report.calibration import write_calibration_html
-    from dctval.report.json_report import jsonable
+    from dctval.report.json_report import write_json
 
     timings: dict[str, float] = {}
     tic = time.perf_counter()
@@ -331,10 +331,8 @@ def calibrate(logs: Sequence[str | PathLike[str]], free: Sequence[str | FreePara
         html_path = output.with_name("calibration.html")
         result.outputs["html"] = str(html_path)
         write_calibration_html(result, html_path)
-    import json
 
-    write_text_atomic(json_path, json.dumps(jsonable(result.to_dict()), indent=1,
-                                            ensure_ascii=False, allow_nan=False) + "\n")
+    write_json(result.to_dict(), json_path)
     return result
 
 

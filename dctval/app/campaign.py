@@ -73,10 +73,18 @@ class CampaignResult:
 
 
 def find_logs(inputs: Sequence[str | PathLike[str]]) -> list[Path]:
-    """Expand folders to the logs in them (sorted); files are taken as given."""
+    """Expand folders to the logs in them (sorted); files are taken as given.
+
+    Raises
+    ------
+    InputError
+        An input that does not exist, a folder without logs, or no inputs at all.
+    """
     logs: list[Path] = []
     for item in inputs:
         path = Path(item)
+        if not path.exists():
+            raise InputError(path, "no such file or folder")
         if path.is_dir():
             found = sorted(p for p in path.rglob("*") if p.is_file()
                            and any(p.name.lower().endswith(s) for s in LOG_SUFFIXES))

@@ -10,26 +10,19 @@ the same numbers bit for bit. Files are written atomically (:func:`write_text_at
 from __future__ import annotations
 
 import dataclasses
-import os
-import tempfile
 from os import PathLike
 from pathlib import Path
 from typing import Any
 
 
 def write_text_atomic(path: str | PathLike[str], text: str) -> Path:
-    """Write ``text`` to a temporary file in the same folder, then rename it over ``path``
-    (a reader never sees a half-written file)."""
+    """Write ``text`` to ``path`` atomically (:func:`dctval.core.atomic.write_text`), creating
+    its folder; returns the path."""
+    from dctval.core.atomic import write_text
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text(path, text)
     return path
 
 

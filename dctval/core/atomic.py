@@ -41,6 +41,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from dctval.core.encoding import dumps
 from dctval.core.errors import InputError
 
 __all__ = ["MARKER", "DEFAULT_OUTPUT_DIR", "OutputPlan", "atomic_path", "is_dctval_dir",
@@ -54,7 +55,9 @@ DEFAULT_OUTPUT_DIR = "reports"
 #: File names dctval writes into an output folder (a folder holding only these, and
 #: sub-folders of the same kind, is dctval's even without a marker).
 KNOWN_OUTPUTS = frozenset({MARKER, "report.html", "report.json", "junit.xml", "summary.md",
-                           "index.html"})
+                           "index.html", "plotly.min.js"})
+#: The per-launch static figures of a report (``launch1.png`` …).
+_LAUNCH_PNG = re.compile(r"^launch\d+\.png$")
 _STAGING = re.compile(r"^\.(?P<name>.+)\.dctval-(?:staging|old)-(?P<pid>\d+)-[0-9a-f]+$")
 
 
@@ -112,6 +115,10 @@ def write_text(path: str | PathLike[str], text: str, *, encoding: str = "utf-8",
     write_bytes(path, text.encode(encoding), durable=durable)
 
 
+def _known_output(name: str) -> bool:
+    return name in KNOWN_OUTPUTS or bool(_LAUNCH_PNG.match(name))
+
+
 def is_dctval_dir(path: str | PathLike[str]) -> bool:
     """Whether ``path`` is a folder of dctval outputs: it holds the marker, or only dctval's
     own file names and sub-folders of the same kind (outputs of versions before the marker).
@@ -123,7 +130,7 @@ def is_dctval_dir(path: str | PathLike[str]) -> bool:
         return True
     entries = list(path.iterdir())
     return bool(entries) and all(
-        (e.is_file() and e.name in KNOWN_OUTPUTS) or (e.is_dir() and is_dctval_dir(e))
+        (e.is_file() and _known_output(e.name)) or (e.is_dir() and is_dctval_dir(e))
         for e in entries)
 
 
@@ -222,7 +229,7 @@ def plan_output_dir(final: str | PathLike[str], *, force: bool = False,
     if final.is_symlink():
         raise InputError(final, "the output folder is a symbolic link; give its target")
     entries = sorted(final.iterdir()) if final.is_dir() else []
-    ours = [e for e in entries if (e.is_file() and e.name in KNOWN_OUTPUTS)
+    ours = [e for e in entries if (e.is_file() and _known_output(e.name))
             or (e.is_dir() and is_dctval_dir(e))]
     foreign = [e for e in entries if e not in ours]
     if foreign and not default:
@@ -255,7 +262,7 @@ def _write_marker(staging: Path, marker: dict[str, Any]) -> None:
              for p in sorted(staging.rglob("*")) if p.is_file() and p.name != MARKER}
     data = {"created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"), **marker,
             "complete": True, "files": files}
-    write_text(staging / MARKER, json.dumps(data, indent=1, ensure_ascii=False) + "\n")
+    write_text(staging / MARKER, dumps(data) + "\n")
 
 
 def _exchange(a: Path, b: Path) -> bool:

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from dctval.core.atomic import atomic_path, target_of
+from dctval.core.encoding import dumps
 from dctval.core.errors import InputError
 from dctval.core.progress import Progress
 from dctval.io.frames import FrameTable
@@ -397,26 +398,24 @@ def _frame(signals: list[Any], rate: float | None) -> Any:
 
 
 def _export_parquet(frame: Any, path: Path, meta: dict) -> None:
-    import json
 
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     table = pa.Table.from_pandas(frame.reset_index(), preserve_index=False)
     schema_meta = dict(table.schema.metadata or {})
-    schema_meta[b"dctval"] = json.dumps(meta).encode()
+    schema_meta[b"dctval"] = dumps(meta, indent=None).encode()
     pq.write_table(table.replace_schema_metadata(schema_meta), path)
 
 
 def _export_mf4(signals: list[Any], path: Path, start: float, meta: dict) -> None:
-    import json
 
     from asammdf import MDF
     from asammdf import Signal as MdfSignal
 
     mdf = MDF(version="4.10")
     mdf.header.start_time = datetime.fromtimestamp(start, tz=UTC)
-    mdf.header.comment = ("<HDcomment><TX>dctval export: " + json.dumps(meta)
+    mdf.header.comment = ("<HDcomment><TX>dctval export: " + dumps(meta, indent=None)
                           .replace("&", "&amp;").replace("<", "&lt;") + "</TX></HDcomment>")
     groups: dict[bytes, list[Any]] = {}
     for s in signals:

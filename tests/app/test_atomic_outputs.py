@@ -226,7 +226,7 @@ def test_a_trc_log_names_its_real_path_not_the_temporary(tmp_path):
     assert ".partial" not in target.read_text(encoding="latin-1")
 
 
-def failing_worker(log: str, out_dir: str, options: dict) -> object:
+def failing_worker(log: str, out_dir: str, options: dict, label: str | None = None) -> object:
     """A campaign worker that reports every log as unreadable, and is "killed" (raises
     KeyboardInterrupt) at a log named ``*kill*``."""
     from dctval.report.junit import FailedLog

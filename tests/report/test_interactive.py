@@ -179,7 +179,7 @@ def test_failure_summary_lists_every_failed_and_warned_criterion():
 
 
 def test_one_json_encoder_for_every_output():
-    """Every JSON that dctval writes or prints goes through dctval.report.encoding."""
+    """Every JSON that dctval writes or prints goes through dctval.core.encoding."""
     import ast
 
     users = []
@@ -188,4 +188,4 @@ def test_one_json_encoder_for_every_output():
             if (isinstance(node, ast.Attribute) and node.attr in ("dump", "dumps")
                     and isinstance(node.value, ast.Name) and node.value.id == "json"):
                 users.append(path.relative_to(ROOT).as_posix())
-    assert users == ["dctval/report/encoding.py"]
+    assert users == ["dctval/core/encoding.py"]
