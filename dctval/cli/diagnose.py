@@ -7,18 +7,12 @@ from pathlib import Path
 
 from dctval.cli._common import add_dbc_arguments
 
-#: KPIs shown in the text table, with the unit conversion for display (SI → shown unit).
-_TABLE = [("start", "s", 1.0), ("end", "s", 1.0), ("starting_time", "s", 1.0),
-          ("time_to_10kmh", "s", 1.0), ("time_to_20kmh", "s", 1.0),
-          ("slip_work", "kJ", 1e-3), ("max_slip_power", "kW", 1e-3),
-          ("max_jerk_x", "m/s³", 1.0), ("max_jerk_z", "m/s³", 1.0),
-          ("rms_jerk_x", "m/s³", 1.0), ("rms_jerk_z", "m/s³", 1.0),
-          ("max_jerk_x_end", "m/s³", 1.0), ("max_jerk_z_end", "m/s³", 1.0),
-          ("speed_at_lockup", "km/h", 3.6), ("response_delay", "s", 1.0),
-          ("initial_kick", "m/s²", 1.0), ("engine_flare", "rpm", 60 / (2 * 3.141592653589793)),
-          ("shuffle_amplitude", "m/s²", 1.0), ("shuffle_frequency", "Hz", 1.0),
-          ("awx_rms", "m/s²", 1.0), ("awz_rms", "m/s²", 1.0),
-          ("vdv_z", "m/s^1.75", 1.0), ("mtvv_z", "m/s²", 1.0)]
+#: KPIs shown in the text table (units and display factors: dctval.launch.results).
+_TABLE = ("start", "end", "starting_time", "time_to_10kmh", "time_to_20kmh", "slip_work",
+          "max_slip_power", "max_slip_speed", "max_jerk_x", "max_jerk_z", "rms_jerk_x",
+          "rms_jerk_z", "max_jerk_x_end", "max_jerk_z_end", "jerk_band_x", "jerk_band_z",
+          "speed_at_lockup", "response_delay", "initial_kick", "engine_flare",
+          "shuffle_amplitude", "shuffle_frequency", "awx_rms", "awz_rms", "vdv_z", "mtvv_z")
 
 
 def add_parser(subparsers) -> None:
@@ -30,6 +24,10 @@ def add_parser(subparsers) -> None:
     parser.add_argument("log", type=Path, metavar="LOG",
                         help="CAN log (.blf .asc .mf4 .trc .log .csv …)")
     add_dbc_arguments(parser)
+    parser.add_argument("--params", type=Path, metavar="TOML",
+                        help="vehicle parameter file of THIS car: its gear ratios, final drives "
+                        "and tyre radius derive a clutch slave speed from output-shaft or wheel "
+                        "speeds (without it, lock-up comes from the settling speed ratio)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
     parser.add_argument("--plot", type=Path, metavar="DIR",
                         help="write spectrum and spectrogram PNGs per launch to DIR")
@@ -49,6 +47,8 @@ def _clean(value):
 def _fmt(value, scale: float) -> str:
     import math
 
+    if value is None:
+        return "—"
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return "—" if not math.isfinite(value) else f"{value * scale:.3g}"
     return str(value)
@@ -65,12 +65,22 @@ def run(args: argparse.Namespace) -> int:
     from dctval.io.decode import load_recording
     from dctval.launch.detect import detect_launches
     from dctval.launch.kpis import launch_kpis
+    from dctval.launch.lockup import DriveRatios, add_derived_signals
+    from dctval.launch.results import kpi_display
+    from dctval.launch.shifts import detect_shifts
 
     if not args.log.is_file():
         raise InputError(args.log, "log file not found")
+    ratios = None
+    if args.params is not None:
+        from dctval.model.params_toml import load_params
+
+        ratios = DriveRatios.from_params(load_params(args.params), str(args.params))
     rec = load_recording(args.log, args.dbc, args.map)
     lost = data_warnings(rec)
-    launches = detect_launches(rec)
+    derived = add_derived_signals(rec, ratios)
+    launches = detect_launches(rec, ratios=ratios)
+    shifts = detect_shifts(rec)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")         # the same text goes into each KPI's warnings
         table = [launch_kpis(rec, launch, warn=False) for launch in launches]
@@ -88,7 +98,9 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         d = diag.to_dict()
         out = {"log": str(args.log),
-               "launches": [{k: _clean(v) for k, v in row.items()} for row in table],
+               "launches": [row.to_dict() for row in table],
+               "shifts": [sh.to_dict() for sh in shifts],
+               "derived_signals": {n: rec[n].source.signal for n in derived},
                "time_origin": min((sig.t[0] for sig in rec if len(sig)), default=0.0),
                "peaks": [{k: _clean(v) for k, v in p.items()} for p in d["peaks"]],
                "minor_peaks": d["minor_peaks"],
@@ -107,15 +119,26 @@ def run(args: argparse.Namespace) -> int:
     if table:
         print(f"times in s from the first sample of the log (t = {origin:.3f} s)")
     for row in table:
-        row = {**row, "start": row["start"] - origin, "end": row["end"] - origin}
+        row = {**row.to_dict(), "warnings": row.warnings, "start": row["start"] - origin,
+               "end": row["end"] - origin}
         print(f"\nlaunch {row['index']}  ({row['onset']} onset, "
-              f"{'lock-up' if row['lockup'] else 'NO lock-up'}; jerk from "
-              f"{row['jerk_source']}, clutch torque {row['clutch_torque_source']})")
-        for key, unit, scale in _TABLE:
+              f"{'lock-up' if row['lockup'] else 'NO lock-up'} from {row['lockup_evidence']}; "
+              f"jerk from {row['jerk_source']}, clutch torque {row['clutch_torque_source']})")
+        if row["lockup_detail"]:
+            print(f"  lock-up: {row['lockup_detail']}")
+        for key in _TABLE:
+            unit, scale = kpi_display(key)
             print(f"  {key:<18} {_fmt(row.get(key), scale):>10} {unit}")
-        if row["warnings"]:
-            for note in str(row["warnings"]).split("; "):
-                print(f"  ! {note}")
+        for note in row["warnings"]:
+            print(f"  ! {note}")
+    if shifts:
+        print("\nshifts (times in s from the first sample; duration: old ratio left → new "
+              "ratio reached):")
+    for sh in shifts:
+        print(f"  {sh.time - origin:8.2f} s  {sh.from_gear} → {sh.to_gear}  {sh.kind:<9} "
+              f"duration {_fmt(sh.duration, 1.0):>6} s")
+    for name in derived:
+        print(f"derived signal {name}: {rec[name].source.signal}")
     for win in diag.windows:
         tag = f"launch {win.launch}" if win.launch is not None else "whole recording"
         print(f"\npeaks, {tag} ({win.t0 - origin:.2f}-{win.t1 - origin:.2f} s):")

@@ -43,6 +43,9 @@ QUANTITIES: dict[str, str] = {
     "accelerator_pedal": "1",
     "brake": "1",
     "gear": "1",
+    "clutch_slipping": "1",         # the TCU's "clutch slipping" flag (1 slipping, 0 closed)
+    "input_shaft_speed": "rad/s",   # input shaft of the launch clutch (= its slave speed)
+    "output_shaft_speed": "rad/s",  # output shaft of the engaged gear
 }
 
 _G0 = 9.80665  # standard gravity [m/s²]

@@ -73,6 +73,38 @@ class LaunchConfig:
         smeared by the 24 Hz low-pass (±20 ms) and the lock-up detection (≈20 ms).
     tyre_radius
         Dynamic rolling radius, to turn wheel speed [m/s] into wheel rotation [Hz] [m].
+    ratio_tolerance
+        Relative band within which engine speed / driven-wheel speed counts as settled (lock-up
+        without clutch speeds) [1]; 1.5 % of 160 rad/s is 2.4 rad/s of slip, close to
+        ``lockup_slip``.
+    ratio_hold
+        How long that ratio must stay within the band [s].
+    ratio_min_speed
+        Wheel speed below which the ratio is not formed (quantisation of a 0.01 km/h speed is
+        0.3 % at 1 m/s) [m/s].
+    ratio_smoothing
+        Moving-average length of the ratio before the settling test [s].
+    rollback_window
+        A pedal onset still starts a launch when the car stood within this time before it and
+        has only crept or rolled back since (an unsigned wheel speed reads a roll-back on a
+        hill as forward speed) [s].
+    rollback_speed
+        The fastest such creep or roll-back [m/s].
+    liftoff_hold
+        Without any lock-up evidence a launch ends where the pedal is released, if it stays
+        released this long (a driver lifting off and pressing again is one launch) [s].
+    jerk_noise
+        Largest RMS jerk that the quantisation of the jerk's source signal may contribute; the
+        jerk's band limit is chosen so that it stays below [m/s³].
+    jerk_min_band
+        Lowest band limit chosen for the jerk, whatever the resolution [Hz].
+    kickdown_pedal
+        A downshift with the accelerator pedal at or above this fraction (within
+        ``kickdown_window`` before it) is a kickdown [1].
+    kickdown_window
+        Look-back for the kickdown pedal [s].
+    shift_ratio_tolerance
+        Relative band around the old / new overall ratio for the duration of a shift [1].
     """
 
     pedal_threshold: float = 0.05
@@ -98,11 +130,24 @@ class LaunchConfig:
     shuffle_min_amplitude: float = 0.015
     shuffle_settle: float = 0.05
     tyre_radius: float = 0.312
+    ratio_tolerance: float = 0.015
+    ratio_hold: float = 0.3
+    ratio_min_speed: float = 0.5
+    ratio_smoothing: float = 0.06
+    rollback_window: float = 3.0
+    rollback_speed: float = 1.5
+    liftoff_hold: float = 1.0
+    jerk_noise: float = 0.3
+    jerk_min_band: float = 2.0
+    kickdown_pedal: float = 0.8
+    kickdown_window: float = 1.0
+    shift_ratio_tolerance: float = 0.03
 
     def __post_init__(self) -> None:
         for name in ("lockup_slip", "lockup_hold", "max_launch_duration", "restop_hold",
                      "detect_rate", "jerk_cutoff", "jerk_end_window", "engine_inertia",
-                     "tyre_radius"):
+                     "tyre_radius", "ratio_tolerance", "ratio_hold", "jerk_noise",
+                     "jerk_min_band", "shift_ratio_tolerance"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"LaunchConfig.{name} must be positive")
         if not (self.shuffle_min_amplitude >= 0 and 0 <= self.shuffle_settle < self.shuffle_tail):

@@ -1,9 +1,15 @@
 """Find the launches (starts from standstill) in a recording.
 
 A launch starts at the accelerator-pedal onset; without a pedal signal at the launch-clutch
-torque onset; without either when the vehicle leaves standstill. It ends at clutch lock-up:
-the first time the slip |master − slave| stays below ``LaunchConfig.lockup_slip`` for at least
-``LaunchConfig.lockup_hold`` (100 ms) with the slave turning. A launch that does not lock up
+torque onset; without either when the vehicle leaves standstill. Only a start from
+standstill is a launch (a pedal press or kickdown while rolling is not); an onset within
+``LaunchConfig.rollback_window`` of a standstill at no more than ``rollback_speed`` still is
+(a creep, or a roll-back on a hill that an unsigned wheel speed reads as forward speed). It
+ends at clutch lock-up, found from the best evidence the recording holds
+(:mod:`.lockup`): with a (mapped or derived) slave speed the first time the slip
+|master − slave| stays below ``LaunchConfig.lockup_slip`` for at least
+``LaunchConfig.lockup_hold`` (100 ms) with the slave turning; else when engine speed /
+driven-wheel speed settles; else when the TCU's slip flag clears. A launch that does not lock up
 within ``LaunchConfig.max_launch_duration`` (or whose car stops again first) ends there with
 ``lockup=False``; the car counts as stopped again only after ``LaunchConfig.restop_hold``
 (0.5 s) back under ``standstill_speed``, so a dip of the speed (a roll-back, wheelspin) does
@@ -19,6 +25,14 @@ import numpy as np
 
 from dctval.core.recording import Recording
 from dctval.launch.config import DEFAULT_CONFIG, LaunchConfig
+from dctval.launch.lockup import (
+    DriveRatios,
+    derived_slave_speed,
+    driven_wheel_speed,
+    is_derived,
+    settled_ratio_lockup,
+    slip_flag_lockup,
+)
 
 WHEELS = ("wheel_speed_fl", "wheel_speed_fr", "wheel_speed_rl", "wheel_speed_rr")
 
@@ -40,6 +54,12 @@ class Launch:
     onset
         What marked the start: ``"accelerator_pedal"``, ``"clutch1_torque"`` /
         ``"clutch2_torque"`` or ``"vehicle_speed"``.
+    lockup_evidence
+        What lock-up was sought from (:data:`~dctval.launch.lockup.EVIDENCE`, or ``"none"``).
+    lockup_detail
+        How, in one line (signals, tolerance, ratio source).
+    settled_ratio
+        With ``speed_ratio`` evidence: engine speed / driven-wheel speed at lock-up [rad/m].
     """
 
     start: float
@@ -47,6 +67,9 @@ class Launch:
     lockup: bool
     index: int
     onset: str = "accelerator_pedal"
+    lockup_evidence: str = "clutch_speed"
+    lockup_detail: str = ""
+    settled_ratio: float = float("nan")
 
     @property
     def duration(self) -> float:
@@ -98,7 +121,85 @@ def _span(rec: Recording) -> tuple[float, float] | None:
     return min(a for a, _ in spans), max(b for _, b in spans)
 
 
-def detect_launches(rec: Recording, config: LaunchConfig | None = None) -> list[Launch]:
+class _Evidence:
+    """The lock-up evidence of one recording on the detection grid (best first)."""
+
+    def __init__(self, rec: Recording, grid: np.ndarray, cfg: LaunchConfig,
+                 ratios: DriveRatios | None) -> None:
+        self.cfg, self.grid = cfg, grid
+        self.kind, self.detail = "none", "no clutch, shaft or wheel speed nor slip flag logged"
+        self.master = _on_grid(rec, "engine_speed", grid)
+        self.lock_starts = self.lock_ends = np.zeros(0, dtype=int)
+        q = f"clutch{cfg.launch_clutch}_speed"
+        slave_sig = None
+        if rec.has_quantity(q):
+            source = rec.quantity_source(q)
+            slave_sig = rec.quantity(q)
+            kind = "derived_slave_speed" if is_derived(rec[source]) else "clutch_speed"
+            how = rec[source].source.signal if kind != "clutch_speed" else source
+        else:
+            slave_sig = derived_slave_speed(rec, cfg, ratios)
+            kind = "derived_slave_speed"
+            how = slave_sig.source.signal if slave_sig is not None else ""
+        if self.master is not None and slave_sig is not None and len(slave_sig) >= 2:
+            slave = slave_sig.interp(grid)
+            slip = np.abs(self.master - slave)
+            limit = cfg.lockup_slip
+            if kind == "derived_slave_speed":
+                # a derived slave speed carries the error of its ratios and tyre radius
+                limit = np.maximum(cfg.lockup_slip, cfg.ratio_tolerance * np.abs(self.master))
+            locked = (slip < limit) & (slave > cfg.lockup_min_speed)
+            starts, ends = _runs(locked)
+            keep = (ends - starts) >= int(round(cfg.lockup_hold * cfg.detect_rate))
+            self.lock_starts, self.lock_ends = starts[keep], ends[keep]
+            self.kind = kind
+            self.detail = (f"engine_speed vs {q} ({how}): slip below {cfg.lockup_slip:g} rad/s"
+                           + (f" or {100 * cfg.ratio_tolerance:g} %" if kind != "clutch_speed"
+                              else "") + f" for {cfg.lockup_hold:g} s")
+            return
+        self.wheel = None
+        if self.master is not None:
+            w = driven_wheel_speed(rec)
+            if w is not None:
+                self.wheel = np.interp(grid, w[0], w[1], left=np.nan, right=np.nan)
+                self.wheel_name = w[2]
+                self.kind = "speed_ratio"
+                return
+        self.flag = _on_grid(rec, "clutch_slipping", grid)
+        if self.flag is not None:
+            self.kind = "slip_flag"
+            self.flag_name = rec.quantity_source("clutch_slipping")
+
+    def find(self, i_start: int, stop: int, rec: Recording) -> tuple[int | None, str, float]:
+        """Lock-up index in [i_start, stop] (or None), the detail line, the settled ratio."""
+        cfg = self.cfg
+        if self.kind in ("clutch_speed", "derived_slave_speed"):
+            k = np.searchsorted(self.lock_starts, i_start)
+            if k < self.lock_starts.size and self.lock_starts[k] <= stop:
+                return int(self.lock_starts[k]), self.detail, float("nan")
+            return None, self.detail, float("nan")
+        if self.kind == "speed_ratio":
+            t0, t1 = self.grid[i_start], self.grid[stop]
+            w = driven_wheel_speed(rec, t0, t1)     # the axle that pulls in this launch
+            wheel = np.interp(self.grid, w[0], w[1], left=np.nan, right=np.nan)
+            found = settled_ratio_lockup(self.grid, self.master, wheel, i_start, stop, cfg)
+            detail = (f"engine_speed / {w[2]} settled within ±{100 * cfg.ratio_tolerance:g} % "
+                      f"for {cfg.ratio_hold:g} s (no clutch speeds)")
+            if found is None:
+                return None, detail + ": never settled", float("nan")
+            i, r_star = found
+            return i, f"{detail} at {r_star:.4g} rad/m", r_star
+        if self.kind == "slip_flag":
+            hold = max(int(round(cfg.lockup_hold * cfg.detect_rate)), 1)
+            i = slip_flag_lockup(self.flag, i_start, stop, hold)
+            detail = (f"TCU slip flag {self.flag_name} cleared for {cfg.lockup_hold:g} s "
+                      "(a TCU may clear it late: it covers micro-slip)")
+            return i, detail, float("nan")
+        return None, self.detail, float("nan")
+
+
+def detect_launches(rec: Recording, config: LaunchConfig | None = None, *,
+                    ratios: DriveRatios | None = None) -> list[Launch]:
     """Every launch from standstill in ``rec``.
 
     Parameters
@@ -107,6 +208,9 @@ def detect_launches(rec: Recording, config: LaunchConfig | None = None) -> list[
         A decoded test or a simulation (canonical quantities, see :mod:`dctval.core.channels`).
     config
         Thresholds; :data:`~dctval.launch.config.DEFAULT_CONFIG` by default.
+    ratios
+        The car's gear ratios, final drives and tyre radius, to derive a clutch slave speed
+        from shaft or wheel speeds (:mod:`.lockup`); never taken from a preset implicitly.
 
     Returns
     -------
@@ -136,18 +240,11 @@ def detect_launches(rec: Recording, config: LaunchConfig | None = None) -> list[
     else:
         return []
     standstill = (speed < cfg.standstill_speed) if speed is not None else np.ones(n, bool)
-
-    master = _on_grid(rec, "engine_speed", grid)
-    slave = _on_grid(rec, f"clutch{clutch}_speed", grid)
-    lock_starts = lock_ends = np.zeros(0, dtype=int)
-    if master is not None and slave is not None:
-        locked = (np.abs(master - slave) < cfg.lockup_slip) & (slave > cfg.lockup_min_speed)
-        lock_starts, lock_ends = _runs(locked)
-        keep = (lock_ends - lock_starts) >= int(round(cfg.lockup_hold * cfg.detect_rate))
-        lock_starts, lock_ends = lock_starts[keep], lock_ends[keep]
+    evidence = _Evidence(rec, grid, cfg, ratios)
 
     edges = np.flatnonzero(active[1:] & ~active[:-1]) + 1
     max_len = int(round(cfg.max_launch_duration * cfg.detect_rate))
+    back = int(round(cfg.rollback_window * cfg.detect_rate))
     launches: list[Launch] = []
     cursor = 0
     for i in edges:
@@ -159,7 +256,12 @@ def detect_launches(rec: Recording, config: LaunchConfig | None = None) -> list[
             i_start = cursor + rest[-1] if rest.size else i
         else:
             if not (standstill[i] or (speed is not None and np.isnan(speed[i]))):
-                continue
+                # a creep or roll-back since a recent standstill is still a start from rest
+                lo = max(cursor, i - back)
+                stood = np.flatnonzero(standstill[lo:i])
+                if not (stood.size and np.nanmax(np.abs(speed[lo + stood[-1]:i + 1]))
+                        <= cfg.rollback_speed):
+                    continue
             i_start = i
         stop = min(i_start + max_len, n - 1)
         # a car that stops again before lock-up (stands for restop_hold) ends the launch
@@ -172,19 +274,23 @@ def detect_launches(rec: Recording, config: LaunchConfig | None = None) -> list[
             long_enough = (ends - starts >= hold) | (i_moving + ends > stop)
             if long_enough.any():
                 stop = i_moving + int(starts[np.argmax(long_enough)])
-        k = np.searchsorted(lock_starts, i_start)
-        if k < lock_starts.size and lock_starts[k] <= stop:
-            i_end, lockup = int(lock_starts[k]), True
+        i_lock, detail, ratio = evidence.find(i_start, stop, rec)
+        if i_lock is not None:
+            i_end, lockup = i_lock, True
         else:
             i_end, lockup = stop, False
-            if master is None or slave is None:
-                released = np.flatnonzero(~active[i_start:stop + 1])
-                if released.size:
-                    i_end = i_start + int(released[0])
+            if evidence.kind == "none":
+                # no lock-up evidence at all: the launch ends where the driver lifts off for
+                # good (liftoff_hold), not at a short lift and press again
+                r_starts, r_ends = _runs(~active[i_start:stop + 1])
+                hold = max(int(round(cfg.liftoff_hold * cfg.detect_rate)), 1)
+                lasting = (r_ends - r_starts >= hold) | (i_start + r_ends > stop)
+                if lasting.any():
+                    i_end = i_start + int(r_starts[np.argmax(lasting)])
         if i_end <= i_start:
             continue
         launches.append(Launch(float(grid[i_start]), float(grid[i_end]), lockup,
-                               len(launches), onset))
+                               len(launches), onset, evidence.kind, detail, ratio))
         # the next launch needs the car standing again
         if speed is not None:
             rest = np.flatnonzero(standstill[i_end:])

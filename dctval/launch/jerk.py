@@ -142,12 +142,82 @@ def jerk_from_speed(t: np.ndarray, speed: np.ndarray, cutoff: float | None = Non
     cut = 0.4 * fs if cutoff is None else min(cutoff, 0.4 * fs)
     v = lowpass_zero_phase(v, fs, cut, order)
     accel = np.gradient(v, t)
-    text = (f"jerk from {name} sampled at {fs:.0f} Hz: bandwidth limited to {cut:.0f} Hz "
+    text = (f"jerk from {name} sampled at {fs:.0f} Hz: bandwidth limited to {cut:.3g} Hz "
             f"(Nyquist {nyquist:.0f} Hz); no accelerometer content such as the 50-60 Hz "
             "engine order can show")
     if warn:
         warnings.warn(text, UserWarning, stacklevel=2)
     return np.gradient(accel, t), text
+
+
+def resolution(values: np.ndarray) -> float:
+    """Quantisation step of a signal [its unit], 0 for an unquantised one.
+
+    The distinct values of a quantised signal lie on a grid: the spacings between them are
+    whole multiples of the step. The step is the largest fraction 1/k (k ≤ 10) of the
+    smallest spacing of which at least 90 % of the spacings are multiples (to 1e-3 of it);
+    otherwise the signal counts as unquantised (a simulation, or a float-valued channel).
+    """
+    v = np.asarray(values, dtype=np.float64)
+    u = np.unique(v[np.isfinite(v)])
+    if u.size < 3:
+        return 0.0
+    d = np.diff(u)
+    step = float(np.min(d))
+    scale = float(np.max(np.abs(u)))
+    if not step > 1e-12 * max(scale, 1e-300):
+        return 0.0
+    for k in range(1, 11):           # the smallest spacing may be several steps
+        q = step / k
+        m = d / q
+        if np.mean(np.abs(m - np.round(m)) < 1e-3 + 1e-9 * m) >= 0.9:
+            return q
+    return 0.0
+
+
+def jerk_band(rate: float, step: float, derivative: int, noise: float = 0.3,
+              cap: float | None = None, floor: float = 2.0) -> float:
+    r"""Band limit of a jerk [Hz] that a signal of this rate and resolution can hold.
+
+    Quantisation by ``step`` adds white noise of variance step²/12 spread over 0…rate/2. A
+    derivative of order *k* (1 for an acceleration, 2 for a speed) low-passed at f_c turns it
+    into jerk noise of RMS
+
+    .. math::
+
+        \sigma_j = \frac{q}{\sqrt{12}} (2\pi)^k \sqrt{\frac{f_c^{2k+1}}{(2k+1)\,f_s/2}}
+
+    (a brick-wall approximation of the zero-phase Butterworth). The band is the f_c at which
+    σ_j equals ``noise``, at most 0.4·rate (and ``cap``), at least ``floor``.
+
+    Parameters
+    ----------
+    rate
+        Sample rate of the source signal [Hz].
+    step
+        Its quantisation step [m/s for a speed, m/s² for an acceleration]; 0 for none.
+    derivative
+        1 (jerk from an acceleration) or 2 (from a speed).
+    noise
+        Allowed RMS jerk from the quantisation [m/s³].
+    cap
+        Upper limit [Hz] (the configured accelerometer cut-off).
+    floor
+        Lower limit [Hz].
+
+    Returns
+    -------
+    float
+        Band limit [Hz].
+    """
+    hi = 0.4 * rate if cap is None else min(cap, 0.45 * rate)
+    if not step > 0:
+        return float(hi)
+    k = derivative
+    sigma = step / math.sqrt(12.0)
+    fc = ((noise / (sigma * (2 * math.pi) ** k)) ** 2 * (2 * k + 1) * rate / 2.0) \
+        ** (1.0 / (2 * k + 1))
+    return float(min(max(fc, floor), hi))
 
 
 def jerk_stats(t: np.ndarray, j: np.ndarray, t0: float, t1: float) -> tuple[float, float]:

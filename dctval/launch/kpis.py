@@ -2,47 +2,25 @@
 
 :func:`launch_kpis` is a thin wrapper: it cuts and resamples the recording's signals around a
 :class:`~dctval.launch.detect.Launch` and calls the array functions of :mod:`.jerk`,
-:mod:`.clutch`, :mod:`.comfort` and :mod:`.drivability`. All values are SI:
+:mod:`.clutch`, :mod:`.comfort` and :mod:`.drivability`. It returns a
+:class:`~dctval.launch.results.LaunchKPIs`, whose fields document each KPI's unit and label
+(the one definition of the KPI keys). All values are SI.
 
-========================  =======  =================================================
-key                       unit     meaning
-========================  =======  =================================================
-start, end                s        onset and lock-up (or cut-off) time
-starting_time             s        start → lock-up (``nan`` without lock-up)
-time_to_10kmh/_20kmh      s        start → vehicle speed 10 / 20 km/h
-slip_work                 J        ∫ |T_c·Δω| dt from start to lock-up
-max_slip_power            W        peak slip power
-max_slip_speed            rad/s    peak |master − slave|
-max_jerk_x, max_jerk_z    m/s³     peak |jerk| from start to lock-up
-rms_jerk_x, rms_jerk_z    m/s³     RMS jerk from start to lock-up
-max_jerk_x_end/_z_end     m/s³     peak |jerk| in ``jerk_end_window`` after lock-up (the
-                                   paper's "maximum jerk upon completion of starting")
-speed_at_lockup           m/s      vehicle speed at ``end``
-response_delay            s        onset → acceleration rise
-initial_kick              m/s²     first acceleration peak above the launch mean
-engine_flare              rad/s    peak engine speed above the speed at lock-up
-shuffle_amplitude         m/s²     envelope peak of the 2–8 Hz mode ringing in a_x after
-                                   lock-up (end → end + ``shuffle_tail``; start → end
-                                   without lock-up); ``nan`` when the spectrum has no
-                                   genuine interior peak in the band (see
-                                   :func:`~dctval.launch.drivability.shuffle`)
-shuffle_frequency         Hz       its damped natural frequency
-awx_rms, awz_rms          m/s²     ISO 2631-1 Wd (x) / Wk (z) weighted RMS
-mtvv_x, mtvv_z            m/s²     maximum transient vibration value (τ = 1 s)
-vdv_x, vdv_z              m/s^1.75 vibration dose value
-crest_factor_x/_z         1        peak / RMS of the weighted acceleration
-jerk_source               text     ``accelerometer`` or ``vehicle_speed``
-clutch_torque_source      text     ``tcu``, ``estimated`` or ``none``
-warnings                  text     what could not be computed and why ("; "-separated)
-========================  =======  =================================================
+Slip speed, power and work come from the slave speed the launch's lock-up evidence gives: the
+mapped clutch slave speed, a derived one (:mod:`.lockup`), or with ``speed_ratio`` evidence the
+settled ratio × driven-wheel speed. The clutch torque is the TCU's, else engine torque −
+engine inertia × dω/dt (``clutch_torque_source`` says which).
 
-Comfort values cover start → end + ``comfort_tail``.
+Every jerk is computed over a band 0 → ``jerk_band_x`` / ``jerk_band_z`` chosen from its source
+signal's rate and resolution (:func:`~dctval.launch.jerk.jerk_band`), so that the steps of a
+coarse 50 Hz signal do not become spikes. Comfort values cover start → end + ``comfort_tail``.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -52,7 +30,18 @@ from dctval.launch.comfort import comfort_values
 from dctval.launch.config import DEFAULT_CONFIG, LaunchConfig
 from dctval.launch.detect import Launch, detect_launches, vehicle_speed_signal
 from dctval.launch.drivability import engine_flare, initial_kick, response_delay, shuffle
-from dctval.launch.jerk import jerk, jerk_from_speed, jerk_stats, signal_uniform, to_uniform
+from dctval.launch.jerk import (
+    jerk,
+    jerk_band,
+    jerk_from_speed,
+    jerk_stats,
+    lowpass_zero_phase,
+    resolution,
+    signal_uniform,
+    to_uniform,
+)
+from dctval.launch.lockup import DriveRatios, driven_wheel_speed, is_derived
+from dctval.launch.results import LaunchKPIs
 
 NAN = float("nan")
 _PAD = 2.0  # [s] of signal either side of the launch, for filters to settle
@@ -75,7 +64,7 @@ def _source_name(rec: Recording, quantity: str) -> str:
     return rec.quantity_source(quantity) or quantity
 
 
-def _speed_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: dict,
+def _speed_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPIs,
                 notes: list[str]) -> None:
     sp = vehicle_speed_signal(rec)
     if sp is None:
@@ -91,27 +80,50 @@ def _speed_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: dict,
     out["speed_at_lockup"] = float(np.interp(launch.end, t, v))
 
 
-def _clutch_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: dict,
+def _slave(rec: Recording, launch: Launch, cfg: LaunchConfig, t: np.ndarray
+           ) -> tuple[np.ndarray, str, str] | None:
+    """Slave speed [rad/s] on ``t``, its source kind and a description."""
+    q = f"clutch{cfg.launch_clutch}_speed"
+    if rec.has_quantity(q):
+        src = rec.quantity_source(q)
+        kind = "derived_slave_speed" if is_derived(rec[src]) else "clutch_speed"
+        return rec.quantity(q).interp(t), kind, src
+    if launch.lockup_evidence == "speed_ratio" and math.isfinite(launch.settled_ratio):
+        w = driven_wheel_speed(rec, launch.start, launch.end)
+        if w is not None:
+            v = np.interp(t, w[0], w[1], left=np.nan, right=np.nan)
+            return (launch.settled_ratio * v, "speed_ratio",
+                    f"settled ratio {launch.settled_ratio:.4g} rad/m × {w[2]}")
+    return None
+
+
+def _clutch_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPIs,
                  notes: list[str]) -> None:
     n = cfg.launch_clutch
-    out.update(slip_work=NAN, max_slip_power=NAN, max_slip_speed=NAN,
-               clutch_torque_source="none")
-    if not (rec.has_quantity("engine_speed") and rec.has_quantity(f"clutch{n}_speed")):
-        notes.append(f"no engine_speed / clutch{n}_speed: slip not computed")
+    if not rec.has_quantity("engine_speed"):
+        notes.append("no engine_speed: slip not computed")
         return
-    master, slave = rec.quantity("engine_speed"), rec.quantity(f"clutch{n}_speed")
-    rate = max(master.sample_rate, slave.sample_rate)
-    t, w_in, _ = signal_uniform(master, rate, launch.start - _PAD, launch.end + _PAD)
-    w_out = slave.interp(t)
+    master = rec.quantity("engine_speed")
+    t, w_in, _ = signal_uniform(master, max(master.sample_rate, 100.0), launch.start - _PAD,
+                                launch.end + _PAD)
+    found = _slave(rec, launch, cfg, t)
+    if found is None:
+        notes.append(f"no clutch{n}_speed (logged or derived) nor settled speed ratio: slip "
+                     "not computed")
+        return
+    w_out, out.slip_source, how = found
+    if out.slip_source != "clutch_speed":
+        notes.append(f"slip from a slave speed derived as {how}"
+                     if out.slip_source == "speed_ratio" else f"slip from {how}")
     dw = clutch_mod.slip_speed(w_in, w_out)
     if rec.has_quantity(f"clutch{n}_torque"):
         torque = rec.quantity(f"clutch{n}_torque").interp(t)
-        out["clutch_torque_source"] = "tcu"
+        out.clutch_torque_source = "tcu"
     elif rec.has_quantity("engine_torque"):
         te = rec.quantity("engine_torque").interp(t)
         torque = clutch_mod.estimate_clutch_torque(t, te, w_in, cfg.engine_inertia,
                                                    cfg.speed_derivative_cutoff)
-        out["clutch_torque_source"] = "estimated"
+        out.clutch_torque_source = "estimated"
         notes.append(f"clutch torque estimated as engine_torque − {cfg.engine_inertia:g} kg·m² "
                      "× dω/dt (no clutch torque logged)")
     else:
@@ -119,12 +131,12 @@ def _clutch_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: dict,
         notes.append("no clutch or engine torque: slip power and work not computed")
     sel = (t >= launch.start) & (t <= launch.end) & np.isfinite(dw)
     if sel.any():
-        out["max_slip_speed"] = float(np.max(np.abs(dw[sel])))
+        out.max_slip_speed = float(np.max(np.abs(dw[sel])))
     if torque is not None and sel.sum() >= 2:
         p = clutch_mod.slip_power(torque[sel], w_in[sel], w_out[sel])
         ok = np.isfinite(p)
-        out["slip_work"] = clutch_mod.slip_work(t[sel][ok], p[ok])
-        out["max_slip_power"] = float(np.max(p[ok])) if ok.any() else NAN
+        out.slip_work = clutch_mod.slip_work(t[sel][ok], p[ok])
+        out.max_slip_power = float(np.max(p[ok])) if ok.any() else NAN
 
 
 def _accel(rec: Recording, axis: str, t0: float, t1: float
@@ -138,50 +150,66 @@ def _accel(rec: Recording, axis: str, t0: float, t1: float
     return signal_uniform(s, None, t0, t1)
 
 
-def _jerk_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: dict,
-               notes: list[str], warn: bool) -> None:
+def _band(cfg: LaunchConfig, rate: float, step: float, derivative: int,
+          forced: float | None, cap: float | None) -> float:
+    band = jerk_band(rate, step, derivative, cfg.jerk_noise, cap, cfg.jerk_min_band)
+    return band if forced is None else min(forced, band)
+
+
+def _jerk_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPIs,
+               notes: list[str], warn: bool, bands: Mapping[str, float] | None) -> None:
     t0, t1 = launch.start - _PAD, launch.end + cfg.jerk_end_window + _PAD
     end_window = (launch.end, launch.end + cfg.jerk_end_window)
-    out["jerk_source"] = "accelerometer"
+    out.jerk_source = "accelerometer"
     for axis in ("x", "z"):
+        forced = (bands or {}).get(axis)
+        if forced is not None and not math.isfinite(forced):
+            forced = None
         acc = _accel(rec, axis, t0, t1)
         j = None
         if acc is not None:
             t, a, fs = acc
-            if cfg.jerk_cutoff >= 0.45 * fs:
-                notes.append(f"{_source_name(rec, f'accel_{axis}')} sampled at {fs:.0f} Hz: "
-                             f"jerk_{axis} bandwidth limited to {0.45 * fs:.0f} Hz")
-            j = jerk(t, a, cfg.jerk_cutoff, cfg.jerk_filter_order)
+            name = _source_name(rec, f"accel_{axis}")
+            raw = rec.quantity(f"accel_{axis}")
+            step = resolution(raw.values[(raw.t >= t0) & (raw.t <= t1)])
+            band = _band(cfg, fs, step, 1, forced, cfg.jerk_cutoff)
+            if band < cfg.jerk_cutoff:
+                notes.append(f"jerk_{axis} from {name} ({fs:.0f} Hz"
+                             + (f", {step:.3g} m/s² steps" if step else "")
+                             + f"): bandwidth limited to {band:.3g} Hz"
+                             + (" (the band of the test log)" if forced is not None
+                                and band == forced else ""))
+            j = jerk(t, a, band, cfg.jerk_filter_order)
         elif axis == "x":
             sp = vehicle_speed_signal(rec)
             if sp is not None:
                 st = sp[2] if sp[2] != "vehicle_speed" else _source_name(rec, "vehicle_speed")
-                t, v, _ = to_uniform(sp[0], sp[1], None, t0, t1)
+                t, v, fs = to_uniform(sp[0], sp[1], None, t0, t1)
+                step = resolution(sp[1][(sp[0] >= t0) & (sp[0] <= t1)])
+                band = _band(cfg, fs, step, 2, forced, None)
                 with warnings.catch_warnings():
                     if not warn:
                         warnings.simplefilter("ignore")
-                    j, text = jerk_from_speed(t, v, name=st)
+                    j, text = jerk_from_speed(t, v, cutoff=band, name=st)
                 notes.append(text)
-                out["jerk_source"] = "vehicle_speed"
+                out.jerk_source = "vehicle_speed"
         if j is None:
             notes.append(f"no accel_{axis}: jerk_{axis} not computed")
-            out.update({f"max_jerk_{axis}": NAN, f"rms_jerk_{axis}": NAN,
-                        f"max_jerk_{axis}_end": NAN})
             if axis == "x":
-                out["jerk_source"] = "none"
+                out.jerk_source = "none"
             continue
         mx, rms = jerk_stats(t, j, launch.start, launch.end)
         out[f"max_jerk_{axis}"], out[f"rms_jerk_{axis}"] = mx, rms
         out[f"max_jerk_{axis}_end"] = jerk_stats(t, j, *end_window)[0]
+        out[f"jerk_band_{axis}"] = float(band)
 
 
-def _comfort_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: dict,
+def _comfort_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPIs,
                   notes: list[str]) -> None:
     for axis, weighting in (("x", "Wd"), ("z", "Wk")):
         keys = (f"aw{axis}_rms", f"mtvv_{axis}", f"vdv_{axis}", f"crest_factor_{axis}")
         acc = _accel(rec, axis, launch.start - 5.0, launch.end + cfg.comfort_tail)
         if acc is None:
-            out.update(dict.fromkeys(keys, NAN))
             notes.append(f"no accel_{axis}: ISO 2631-1 values for {axis} not computed")
             continue
         t, a, fs = acc
@@ -194,17 +222,19 @@ def _comfort_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: dict,
             out[key] = vals[name]
 
 
-def _drivability_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: dict,
+def _drivability_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPIs,
                       notes: list[str]) -> None:
-    out.update(response_delay=NAN, initial_kick=NAN, engine_flare=NAN,
-               shuffle_amplitude=NAN, shuffle_frequency=NAN)
     t0, t1 = launch.start - _PAD, launch.end + cfg.shuffle_tail + _PAD
     acc = _accel(rec, "x", t0, t1)
     if acc is None:
         sp = vehicle_speed_signal(rec)
         if sp is not None:
-            t, v, _ = to_uniform(sp[0], sp[1], None, t0, t1)
-            acc = (t, np.gradient(v, t), 1.0 / float(np.median(np.diff(t))))
+            t, v, fs = to_uniform(sp[0], sp[1], None, t0, t1)
+            # the speed's steps are smoothed over the band a speed-derived jerk holds
+            step = resolution(sp[1][(sp[0] >= t0) & (sp[0] <= t1)])
+            v = lowpass_zero_phase(v, fs, jerk_band(fs, step, 2, cfg.jerk_noise, None,
+                                                    cfg.jerk_min_band))
+            acc = (t, np.gradient(v, t), fs)
     if acc is not None and len(acc[0]) > 10:
         t, a, _ = acc
         delay = response_delay(t, a, launch.start, cfg.accel_rise_threshold)
@@ -230,8 +260,8 @@ def _drivability_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: di
 
 
 def launch_kpis(rec: Recording, launch: Launch, config: LaunchConfig | None = None, *,
-                warn: bool = True) -> dict[str, float | str]:
-    """Every KPI of one launch (see the module docstring for keys and units).
+                warn: bool = True, jerk_bands: Mapping[str, float] | None = None) -> LaunchKPIs:
+    """Every KPI of one launch (see :class:`~dctval.launch.results.LaunchKPIs`).
 
     Parameters
     ----------
@@ -243,35 +273,38 @@ def launch_kpis(rec: Recording, launch: Launch, config: LaunchConfig | None = No
         Thresholds and windows.
     warn
         Also emit the bandwidth warning of a speed-derived jerk with :func:`warnings.warn`.
+    jerk_bands
+        Axis (``"x"``, ``"z"``) → band limit [Hz] to compute that jerk over instead of the one
+        its signal holds (never wider): a model's jerk over a test log's band.
 
     Returns
     -------
-    dict
-        SI floats plus the text keys ``onset``, ``jerk_source``, ``clutch_torque_source`` and
-        ``warnings``; ``nan`` where a value could not be computed (``warnings`` says why).
+    LaunchKPIs
+        SI values, ``nan`` where a value could not be computed (``warnings`` says why); reads
+        like a dict (``kpis["starting_time"]``), :meth:`~LaunchKPIs.to_dict` for JSON.
     """
     cfg = config or DEFAULT_CONFIG
     notes: list[str] = []
-    out: dict[str, float | str] = {
-        "index": launch.index, "start": launch.start, "end": launch.end,
-        "lockup": launch.lockup, "onset": launch.onset,
-        "starting_time": launch.duration if launch.lockup else NAN,
-    }
+    out = LaunchKPIs(index=launch.index, start=launch.start, end=launch.end,
+                     lockup=launch.lockup, onset=launch.onset,
+                     lockup_evidence=launch.lockup_evidence, lockup_detail=launch.lockup_detail,
+                     starting_time=launch.duration if launch.lockup else NAN)
     if not launch.lockup:
-        notes.append("no clutch lock-up detected: starting_time undefined, end is the cut-off")
+        notes.append("no clutch lock-up detected: starting_time undefined, end is the cut-off"
+                     + (f" ({launch.lockup_detail})" if launch.lockup_detail else ""))
     _speed_kpis(rec, launch, cfg, out, notes)
     _clutch_kpis(rec, launch, cfg, out, notes)
-    _jerk_kpis(rec, launch, cfg, out, notes, warn)
+    _jerk_kpis(rec, launch, cfg, out, notes, warn, jerk_bands)
     _drivability_kpis(rec, launch, cfg, out, notes)
     _comfort_kpis(rec, launch, cfg, out, notes)
-    out["warnings"] = "; ".join(notes)
+    out.warnings = notes
     return out
 
 
 def launch_table(rec: Recording, launches: list[Launch] | None = None,
-                 config: LaunchConfig | None = None, *, warn: bool = True
-                 ) -> list[dict[str, float | str]]:
+                 config: LaunchConfig | None = None, *, warn: bool = True,
+                 ratios: DriveRatios | None = None) -> list[LaunchKPIs]:
     """:func:`launch_kpis` of every launch (detected when ``launches`` is ``None``)."""
     if launches is None:
-        launches = detect_launches(rec, config)
+        launches = detect_launches(rec, config, ratios=ratios)
     return [launch_kpis(rec, launch, config, warn=warn) for launch in launches]

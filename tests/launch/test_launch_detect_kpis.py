@@ -99,7 +99,7 @@ def test_kpis_match_analytic_answers(two_launches):
     # detected lock-up, up to 20 ms late, when the ring has decayed by 3 %
     assert k["shuffle_frequency"] == pytest.approx(5.0, rel=0.03)
     assert k["shuffle_amplitude"] == pytest.approx(0.3, rel=0.10)
-    assert "shuffle" not in k["warnings"]
+    assert "shuffle" not in "; ".join(k["warnings"])
     # the synthetic acceleration steps up by 2.29 m/s² when the slave starts turning and drops
     # by 1.17 m/s² at lock-up; through the same low-pass the jerk peaks scale with the steps
     assert k["max_jerk_x"] > 150
@@ -115,7 +115,7 @@ def test_a_launch_without_shuffle_reports_none_and_says_why():
     rec = make_launch_recording(starts=(1.0,), duration=8.0, shuffle_amplitude=0.0)
     (k,) = launch_table(rec)
     assert math.isnan(k["shuffle_frequency"]) and math.isnan(k["shuffle_amplitude"])
-    assert "shuffle not computed: no shuffle oscillation found" in k["warnings"]
+    assert "shuffle not computed: no shuffle oscillation found" in "; ".join(k["warnings"])
     # the rest of the launch is unaffected
     assert math.isfinite(k["response_delay"]) and math.isfinite(k["max_jerk_x"])
 
@@ -127,7 +127,7 @@ def test_estimated_clutch_torque_and_speed_jerk_are_labelled():
         k = launch_kpis(rec, launch)
     assert k["clutch_torque_source"] == "estimated"
     assert k["jerk_source"] == "vehicle_speed"
-    assert "bandwidth limited" in k["warnings"]
+    assert "bandwidth limited" in "; ".join(k["warnings"])
     assert math.isnan(k["max_jerk_z"]) and math.isnan(k["awz_rms"])
     # engine torque was made as 100 + 0.2·dω/dt, so the estimate is exactly 100 N·m
     def power(t):
