@@ -138,16 +138,19 @@ def jerk_from_speed(t: np.ndarray, speed: np.ndarray, cutoff: float | None = Non
     t = np.asarray(t, dtype=np.float64)
     v = np.asarray(speed, dtype=np.float64)
     fs = 1.0 / float(np.median(np.diff(t)))
-    nyquist = fs / 2.0
     cut = 0.4 * fs if cutoff is None else min(cutoff, 0.4 * fs)
-    v = lowpass_zero_phase(v, fs, cut, order)
-    accel = np.gradient(v, t)
-    text = (f"jerk from {name} sampled at {fs:.0f} Hz: bandwidth limited to {cut:.3g} Hz "
-            f"(Nyquist {nyquist:.0f} Hz); no accelerometer content such as the 50-60 Hz "
-            "engine order can show")
+    t_fine, j = band_limited_derivative(t, v, cut, order, 2)
+    text = speed_jerk_note(name, fs, cut)
     if warn:
         warnings.warn(text, UserWarning, stacklevel=2)
-    return np.gradient(accel, t), text
+    return j[::8] if t_fine.size != t.size else j, text
+
+
+def speed_jerk_note(name: str, rate: float, band: float) -> str:
+    """The warning that goes with a jerk from a speed signal (rate and band in [Hz])."""
+    return (f"jerk from {name} sampled at {rate:.0f} Hz: bandwidth limited to {band:.3g} Hz "
+            f"(Nyquist {rate / 2:.0f} Hz); no accelerometer content such as the 50-60 Hz "
+            "engine order can show")
 
 
 def resolution(values: np.ndarray) -> float:
@@ -218,6 +221,54 @@ def jerk_band(rate: float, step: float, derivative: int, noise: float = 0.3,
     fc = ((noise / (sigma * (2 * math.pi) ** k)) ** 2 * (2 * k + 1) * rate / 2.0) \
         ** (1.0 / (2 * k + 1))
     return float(min(max(fc, floor), hi))
+
+
+def band_limited_derivative(t: np.ndarray, x: np.ndarray, cutoff: float | None, order: int,
+                            derivative: int, upsample: int = 8
+                            ) -> tuple[np.ndarray, np.ndarray]:
+    """The ``derivative``-th time derivative of a slow signal, on a finer grid.
+
+    The signal is low-passed zero-phase at its own rate, a cubic spline is laid through it and
+    its derivative evaluated on a grid ``upsample`` times finer. At a signal's own rate a
+    central difference over 2·Δt loses sin(ωΔt)/(ωΔt) per derivative (−20 % for a second
+    derivative at 6.5 Hz from 50 Hz samples); the spline's second derivative is within
+    (ωΔt)²/12 (5 % there), and the finer grid shows the peak between two samples.
+
+    Parameters
+    ----------
+    t
+        Uniform sample times [s].
+    x
+        Samples (speed [m/s] or acceleration [m/s²]).
+    cutoff
+        Low-pass cut-off [Hz]; ``None`` for none.
+    order
+        Butterworth order of the one-way low-pass.
+    derivative
+        1 or 2.
+    upsample
+        Refinement factor of the grid.
+
+    Returns
+    -------
+    t_fine, d
+        The finer grid [s] (every ``upsample``-th point is a sample time) and the derivative
+        [unit of x / s^derivative].
+    """
+    from scipy.interpolate import CubicSpline
+
+    t = np.asarray(t, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    fs = 1.0 / float(np.median(np.diff(t)))
+    if cutoff is not None:
+        x = lowpass_zero_phase(x, fs, cutoff, order)
+    if upsample <= 1 or x.size < 4:
+        for _ in range(derivative):
+            x = np.gradient(x, t)
+        return t, x
+    t_fine = t[0] + np.arange((x.size - 1) * upsample + 1) / (fs * upsample)
+    t_fine = t_fine[t_fine <= t[-1]]
+    return t_fine, CubicSpline(t, x)(t_fine, derivative)
 
 
 def jerk_stats(t: np.ndarray, j: np.ndarray, t0: float, t1: float) -> tuple[float, float]:

@@ -31,13 +31,14 @@ from dctval.launch.config import DEFAULT_CONFIG, LaunchConfig
 from dctval.launch.detect import Launch, detect_launches, vehicle_speed_signal
 from dctval.launch.drivability import engine_flare, initial_kick, response_delay, shuffle
 from dctval.launch.jerk import (
+    band_limited_derivative,
     jerk,
     jerk_band,
-    jerk_from_speed,
     jerk_stats,
     lowpass_zero_phase,
     resolution,
     signal_uniform,
+    speed_jerk_note,
     to_uniform,
 )
 from dctval.launch.lockup import DriveRatios, driven_wheel_speed, is_derived
@@ -45,6 +46,9 @@ from dctval.launch.results import LaunchKPIs
 
 NAN = float("nan")
 _PAD = 2.0  # [s] of signal either side of the launch, for filters to settle
+#: Below this rate [Hz] an accelerometer's jerk is differentiated on a finer grid
+#: (:func:`~dctval.launch.jerk.band_limited_derivative`); the rig's 1 kHz keeps its own.
+SLOW_RATE = 200.0
 
 
 def _first_crossing(t: np.ndarray, v: np.ndarray, level: float, t0: float, t1: float) -> float:
@@ -179,18 +183,21 @@ def _jerk_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPI
                              + f"): bandwidth limited to {band:.3g} Hz"
                              + (" (the band of the test log)" if forced is not None
                                 and band == forced else ""))
-            j = jerk(t, a, band, cfg.jerk_filter_order)
+            if fs < SLOW_RATE:
+                t, j = band_limited_derivative(t, a, band, cfg.jerk_filter_order, 1)
+            else:
+                j = jerk(t, a, band, cfg.jerk_filter_order)
         elif axis == "x":
             sp = vehicle_speed_signal(rec)
             if sp is not None:
                 st = sp[2] if sp[2] != "vehicle_speed" else _source_name(rec, "vehicle_speed")
                 t, v, fs = to_uniform(sp[0], sp[1], None, t0, t1)
                 step = resolution(sp[1][(sp[0] >= t0) & (sp[0] <= t1)])
-                band = _band(cfg, fs, step, 2, forced, None)
-                with warnings.catch_warnings():
-                    if not warn:
-                        warnings.simplefilter("ignore")
-                    j, text = jerk_from_speed(t, v, cutoff=band, name=st)
+                band = min(_band(cfg, fs, step, 2, forced, None), 0.4 * fs)
+                t, j = band_limited_derivative(t, v, band, cfg.jerk_filter_order, 2)
+                text = speed_jerk_note(st, fs, band)
+                if warn:
+                    warnings.warn(text, UserWarning, stacklevel=3)
                 notes.append(text)
                 out.jerk_source = "vehicle_speed"
         if j is None:

@@ -43,7 +43,9 @@ def test_jerk_from_speed_warns_about_bandwidth():
     with pytest.warns(UserWarning, match="Nyquist 25 Hz"):
         j, text = jerk_from_speed(t, v, name="ESP_1.VehSpeed")
     assert "ESP_1.VehSpeed" in text
-    assert np.allclose(j[50:-50], 1.2, atol=1e-6)
+    # the spline derivative passes the 20 Hz band the central difference damped: the low-pass's
+    # edge transient shows as 1e-4 ripple 1 s in
+    assert np.allclose(j[50:-50], 1.2, atol=1e-3)
 
 
 def test_jerk_stats_window():
