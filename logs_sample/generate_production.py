@@ -80,14 +80,15 @@ def production_recording(sim, params, seed: int = SEED):
     engine = np.convolve(crank.values, np.ones(n) / n, mode="full")[:t.size]  # causal average
     engine[:n] = crank.values[:n]
     gear = np.round(sim["gear"].values).astype(float)
-    finals = {1: params.gears.final1.ratio, 2: params.gears.final2.ratio}
     ratios = {1: params.gears.first.ratio, 2: params.gears.second.ratio}
-    front = 0.5 * (sim["wheel_speed_fl"].values + sim["wheel_speed_fr"].values)
     if "output_shaft_speed" in sim.names:
         output = sim["output_shaft_speed"].values
     else:
-        final = np.array([finals.get(int(g), finals[1]) for g in gear])
-        output = front / params.tyre.radius * final      # differential side, engaged gear
+        # the engaged gear's output shaft: its input shaft (clutch 1 odd, clutch 2 even gears)
+        # over the gear ratio
+        odd = (gear.astype(int) % 2 == 1) | (gear < 1)
+        shaft = np.where(odd, sim["clutch1_speed"].values, sim["clutch2_speed"].values)
+        output = shaft / np.array([ratios.get(int(g), ratios[1]) for g in gear])
     transmission = np.array([ratios.get(int(g), np.nan) for g in gear])
     slip = np.abs(sim["slip_speed"].values) if "slip_speed" in sim.names else \
         np.abs(sim["engine_speed"].values - sim["clutch1_speed"].values)
@@ -146,6 +147,7 @@ def truth(sim, log_kpis) -> dict:
         "jerk_band_x": band,
         "max_jerk_x": k_motion.max_jerk_x,
         "max_jerk_x_accelerometer": k_body.max_jerk_x,
+        "slip_work": k_body.slip_work,
         "shifts": [s.to_dict() | {"time": START_TIME + s.time,
                                   "ratio_left": None, "ratio_reached": None}
                    for s in detect_shifts(sim)],

@@ -79,6 +79,10 @@ class LaunchConfig:
         ``lockup_slip``.
     ratio_hold
         How long that ratio must stay within the band [s].
+    ratio_speed_change
+        Least relative change of the wheel speed over the ``ratio_hold`` window for a settled
+        ratio to count: a constant ratio proves a closed clutch only while the speeds change
+        (a creep at constant speed and idle engine speed has one too) [1].
     ratio_min_speed
         Wheel speed below which the ratio is not formed (quantisation of a 0.01 km/h speed is
         0.3 % at 1 m/s) [m/s].
@@ -132,6 +136,7 @@ class LaunchConfig:
     tyre_radius: float = 0.312
     ratio_tolerance: float = 0.015
     ratio_hold: float = 0.3
+    ratio_speed_change: float = 0.04
     ratio_min_speed: float = 0.5
     ratio_smoothing: float = 0.06
     rollback_window: float = 3.0

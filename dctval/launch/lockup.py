@@ -228,7 +228,9 @@ def settled_ratio_lockup(t: np.ndarray, engine: np.ndarray, wheel: np.ndarray, i
     i0, i1
         Search from index ``i0`` to ``i1`` (inclusive).
     config
-        ``ratio_tolerance`` (relative band), ``ratio_hold`` [s], ``ratio_min_speed`` [m/s],
+        ``ratio_tolerance`` (relative band), ``ratio_hold`` [s], ``ratio_speed_change`` (the
+        wheel speed must change by this fraction within the window: only then does a
+        constant ratio prove a closed clutch), ``ratio_min_speed`` [m/s],
         ``ratio_smoothing`` [s].
 
     Returns
@@ -262,6 +264,11 @@ def settled_ratio_lockup(t: np.ndarray, engine: np.ndarray, wheel: np.ndarray, i
     tol = cfg.ratio_tolerance
     with np.errstate(invalid="ignore"):
         settled = np.isfinite(hi) & np.isfinite(lo) & (lo > 0) & (hi <= lo * (1 + tol) / (1 - tol))
+    v = np.where(np.isfinite(seg_v), seg_v, np.nan)
+    v_hi = maximum_filter1d(np.where(np.isfinite(v), v, -np.inf), hold, origin=-(hold // 2))
+    v_lo = minimum_filter1d(np.where(np.isfinite(v), v, np.inf), hold, origin=-(hold // 2))
+    with np.errstate(invalid="ignore"):
+        settled &= v_hi >= v_lo * (1 + cfg.ratio_speed_change)   # the speeds must move
     settled[r.size - hold + 1:] = False
     ks = np.flatnonzero(settled)
     if not ks.size:

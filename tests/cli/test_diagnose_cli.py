@@ -80,3 +80,75 @@ def test_diagnose_no_launch_is_a_message_not_an_error(tmp_path, capsys):
 def test_missing_log_is_one_line_error(tmp_path, capsys):
     assert main(["diagnose", str(tmp_path / "nope.blf")]) == 2
     assert "log file not found" in capsys.readouterr().err
+
+
+# -- the production-car sample (logs_sample/generate_production.py) ------------------------
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[2]
+PRODUCTION = ROOT / "logs_sample" / "production_dct_launch.blf"
+PRODUCTION_ARGS = ["--dbc", str(ROOT / "dbc" / "production_dct.dbc"),
+                   "--map", str(ROOT / "dbc" / "production_dct.map.toml")]
+
+
+def _diagnose_json(capsys, log, *extra):
+    assert main(["diagnose", str(log), *PRODUCTION_ARGS, "--json", *extra]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def _check_against_truth(out, truth):
+    (k,) = out["launches"]
+    assert k["start"] == pytest.approx(truth["onset"], abs=0.05)
+    assert k["starting_time"] == pytest.approx(truth["starting_time"], abs=0.1)
+    assert k["jerk_band_x"] == pytest.approx(truth["jerk_band_x"], rel=1e-6)
+    assert k["jerk_band"]["max_jerk_x"] == k["jerk_band_x"]
+    assert k["max_jerk_x"] == pytest.approx(truth["max_jerk_x"], rel=0.30)
+    # every gear change of the simulation, in the launches' time base
+    assert len(out["shifts"]) == len(truth["shifts"])
+    for got, want in zip(out["shifts"], truth["shifts"], strict=True):
+        assert (got["from_gear"], got["to_gear"], got["kind"]) == \
+            (want["from_gear"], want["to_gear"], want["kind"])
+        assert got["time"] == pytest.approx(want["time"], abs=0.1)
+    return k
+
+
+def test_production_sample_recovers_the_true_starting_time_and_jerk(capsys):
+    truth = json.loads(PRODUCTION.with_suffix(".truth.json").read_text())
+    out = _diagnose_json(capsys, PRODUCTION)
+    k = _check_against_truth(out, truth)
+    # no clutch speeds logged: lock-up from the settling engine / wheel speed ratio
+    assert k["lockup_evidence"] == "speed_ratio" and k["jerk_source"] == "vehicle_speed"
+    assert k["clutch_torque_source"] == "estimated"
+    # the ESP accelerometer's sign and coarse steps stay out of it; 7-byte frames are reported
+    assert any("shorter than the DBC" in w for w in out["data_warnings"])
+    # with this car's own parameter file: a slave speed from output shaft × gear ratio
+    out = _diagnose_json(capsys, PRODUCTION, "--params",
+                         str(ROOT / "dctval" / "model" / "presets" / "compact_dct.toml"))
+    k = _check_against_truth(out, truth)
+    assert k["lockup_evidence"] == "derived_slave_speed"
+    assert "output_shaft_speed" in out["derived_signals"]["clutch1_speed"]
+    assert k["slip_work"] == pytest.approx(truth["slip_work"], rel=0.25)
+
+
+def test_production_sample_text_names_evidence_band_and_derived_signals(capsys):
+    assert main(["diagnose", str(PRODUCTION), *PRODUCTION_ARGS]) == 0
+    text = capsys.readouterr().out
+    assert "lock-up from speed_ratio" in text and "jerk_band_x" in text
+    assert "derived signal accel_x_from_speed: derived from d/dt of " \
+        "ESP_Dynamics.VehicleSpeed" in text
+
+
+@pytest.mark.slow
+def test_production_sample_regenerated_from_todays_model(tmp_path, capsys):
+    """The generator follows the model (a shifting model adds its 1→2 shift to the truth):
+    diagnose recovers whatever the model does today."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "generate_production", ROOT / "logs_sample" / "generate_production.py")
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    truth = gen.generate(tmp_path)
+    log = tmp_path / PRODUCTION.name
+    assert log.stat().st_size < 300_000
+    assert json.loads(log.with_suffix(".truth.json").read_text()) == \
+        json.loads(json.dumps(truth))
+    _check_against_truth(_diagnose_json(capsys, log), truth)
