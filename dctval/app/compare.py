@@ -205,7 +205,10 @@ def compare_launch(rec: Recording, launch: Any, scenario: Any, params: Any,
     out.duration = float(duration)
     out.aligned = align_launch(rec, sim, launch.start, onset_sim, duration, rate=rate)
     kpi_m = launch_kpis(rec, launch, config, warn=False)
-    kpi_s = launch_kpis(sim, sim_launch, config, warn=False)
+    # the model's jerk over the band (and from the kind of signal) the log's jerk has
+    kpi_s = launch_kpis(sim, sim_launch, config, warn=False,
+                        jerk_bands={"x": kpi_m.jerk_band_x, "z": kpi_m.jerk_band_z},
+                        jerk_source=kpi_m.jerk_source)
     out.scores = score_launch(launch.index, out.aligned, kpi_m, kpi_s, tolerances)
     out.timings["score"] = time.perf_counter() - tic
     return out
@@ -249,6 +252,7 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     from dctval.core.progress import Progress
     from dctval.io.data_warnings import data_warnings
     from dctval.io.decode import load_recording
+    from dctval.launch.config import DEFAULT_CONFIG
     from dctval.launch.detect import detect_launches
     from dctval.validate.tolerances import load_tolerances
 
@@ -307,6 +311,12 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
                                               float(launch.end), bool(launch.lockup),
                                               error=str(exc))
                 result.notes.append(f"launch {launch.index + 1}: {exc}")
+            band = comparison.scores.kpi_measured.get("jerk_band_x", math.nan)
+            if band < 0.9 * DEFAULT_CONFIG.jerk_cutoff:
+                result.notes.append(
+                    f"launch {launch.index + 1}: the log's longitudinal jerk holds only "
+                    f"0-{band:.3g} Hz (its source's rate and resolution); the model's jerk KPIs "
+                    "are computed over the same band")
             for stage in ("simulate", "score"):
                 timings[stage] += comparison.timings.get(stage, 0.0)
             result.launches.append(comparison)

@@ -161,7 +161,8 @@ def _band(cfg: LaunchConfig, rate: float, step: float, derivative: int,
 
 
 def _jerk_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPIs,
-               notes: list[str], warn: bool, bands: Mapping[str, float] | None) -> None:
+               notes: list[str], warn: bool, bands: Mapping[str, float] | None,
+               source: str | None) -> None:
     t0, t1 = launch.start - _PAD, launch.end + cfg.jerk_end_window + _PAD
     end_window = (launch.end, launch.end + cfg.jerk_end_window)
     out.jerk_source = "accelerometer"
@@ -170,6 +171,8 @@ def _jerk_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPI
         if forced is not None and not math.isfinite(forced):
             forced = None
         acc = _accel(rec, axis, t0, t1)
+        if axis == "x" and source == "vehicle_speed":
+            acc = None
         j = None
         if acc is not None:
             t, a, fs = acc
@@ -267,7 +270,8 @@ def _drivability_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: La
 
 
 def launch_kpis(rec: Recording, launch: Launch, config: LaunchConfig | None = None, *,
-                warn: bool = True, jerk_bands: Mapping[str, float] | None = None) -> LaunchKPIs:
+                warn: bool = True, jerk_bands: Mapping[str, float] | None = None,
+                jerk_source: str | None = None) -> LaunchKPIs:
     """Every KPI of one launch (see :class:`~dctval.launch.results.LaunchKPIs`).
 
     Parameters
@@ -283,6 +287,10 @@ def launch_kpis(rec: Recording, launch: Launch, config: LaunchConfig | None = No
     jerk_bands
         Axis (``"x"``, ``"z"``) → band limit [Hz] to compute that jerk over instead of the one
         its signal holds (never wider): a model's jerk over a test log's band.
+    jerk_source
+        ``"vehicle_speed"``: the longitudinal jerk from the vehicle speed even when an
+        accelerometer is there (a model's jerk from the same kind of source as a test log's;
+        an accelerometer also reads the body's pitch × g).
 
     Returns
     -------
@@ -301,7 +309,7 @@ def launch_kpis(rec: Recording, launch: Launch, config: LaunchConfig | None = No
                      + (f" ({launch.lockup_detail})" if launch.lockup_detail else ""))
     _speed_kpis(rec, launch, cfg, out, notes)
     _clutch_kpis(rec, launch, cfg, out, notes)
-    _jerk_kpis(rec, launch, cfg, out, notes, warn, jerk_bands)
+    _jerk_kpis(rec, launch, cfg, out, notes, warn, jerk_bands, jerk_source)
     _drivability_kpis(rec, launch, cfg, out, notes)
     _comfort_kpis(rec, launch, cfg, out, notes)
     out.warnings = notes

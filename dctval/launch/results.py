@@ -119,7 +119,7 @@ class LaunchKPIs(Mapping):
     rms_jerk_x: float = _kpi("m/s³", "RMS longitudinal jerk")
     rms_jerk_z: float = _kpi("m/s³", "RMS vertical jerk")
     max_jerk_x_end: float = _kpi("m/s³", "peak longitudinal jerk after lock-up")
-    max_jerk_z_end: float = _kpi("m/s³", "max vertical jerk upon completion of starting")
+    max_jerk_z_end: float = _kpi("m/s³", "peak vertical jerk after lock-up")
     jerk_band_x: float = _kpi("Hz", "band of the longitudinal jerk (0 → f)")
     jerk_band_z: float = _kpi("Hz", "band of the vertical jerk (0 → f)")
     speed_at_lockup: float = _kpi("m/s", "vehicle speed at lock-up", ("km/h", 3.6))

@@ -11,6 +11,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from dctval.launch.results import kpi_label, kpi_unit
 from dctval.validate.score import KPI_CRITERIA, RATED, SPECTRAL_CRITERIA, format_value
 
 FIGURE_CAPTIONS = [
@@ -24,22 +25,13 @@ FIGURE_CAPTIONS = [
     ("spectrogram_model", "Spectrogram of the simulated longitudinal jerk, same colour scale"),
 ]
 
-#: KPI rows of the report: (KPI name of dctval.launch.kpis, label, unit).
-KPI_ROWS = [
-    ("starting_time", "starting time (onset → lock-up)", "s"),
-    ("time_to_10kmh", "time to 10 km/h", "s"), ("time_to_20kmh", "time to 20 km/h", "s"),
-    ("response_delay", "response delay (pedal → acceleration)", "s"),
-    ("slip_work", "clutch slip work", "J"), ("max_slip_power", "peak slip power", "W"),
-    ("speed_at_lockup", "vehicle speed at lock-up", "m/s"),
-    ("max_jerk_x", "peak longitudinal jerk", "m/s³"),
-    ("max_jerk_z", "peak vertical jerk", "m/s³"),
-    ("max_jerk_x_end", "peak longitudinal jerk after lock-up", "m/s³"),
-    ("max_jerk_z_end", "peak vertical jerk after lock-up", "m/s³"),
-    ("rms_jerk_x", "RMS longitudinal jerk", "m/s³"), ("rms_jerk_z", "RMS vertical jerk", "m/s³"),
-    ("awx_rms", "ISO 2631 weighted RMS a_x (Wd)", "m/s²"),
-    ("awz_rms", "ISO 2631 weighted RMS a_z (Wk)", "m/s²"),
-    ("vdv_x", "ISO 2631 VDV x", "m/s^1.75"), ("vdv_z", "ISO 2631 VDV z", "m/s^1.75"),
-]
+#: KPI rows of the report: (KPI name, label, unit); labels and units from
+#: dctval.launch.results, the one definition of the KPIs.
+KPI_ROWS = [(k, kpi_label(k), kpi_unit(k)) for k in (
+    "starting_time", "time_to_10kmh", "time_to_20kmh", "response_delay", "slip_work",
+    "max_slip_power", "speed_at_lockup", "max_jerk_x", "max_jerk_z", "max_jerk_x_end",
+    "max_jerk_z_end", "rms_jerk_x", "rms_jerk_z", "jerk_band_x", "awx_rms", "awz_rms", "vdv_x",
+    "vdv_z")]
 
 #: Spectral rows: (feature of dctval.validate.spectra.spectral_features, label, unit).
 SPECTRAL_ROWS = [

@@ -8,20 +8,16 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from dctval.core.recording import Recording
+from dctval.launch.results import kpi_label, kpi_unit
 
 __all__ = ["TABLE_KPIS", "StudyResult", "StudyRun"]
 
 
-#: The KPIs of the study table: key → (label, unit).
+#: The KPIs of the study table: key → (label, unit), from dctval.launch.results.
 TABLE_KPIS: dict[str, tuple[str, str]] = {
-    "starting_time": ("starting time", "s"),
-    "slip_work": ("clutch slip work", "J"),
-    "max_slip_power": ("peak slip power", "W"),
-    "max_jerk_x": ("peak longitudinal jerk", "m/s³"),
-    "max_jerk_z": ("peak vertical jerk", "m/s³"),
-    "max_jerk_z_end": ("max vertical jerk upon completion of starting", "m/s³"),
-    "speed_at_lockup": ("speed at lock-up", "m/s"),
-}
+    k: (kpi_label(k), kpi_unit(k)) for k in (
+        "starting_time", "slip_work", "max_slip_power", "max_jerk_x", "max_jerk_z",
+        "max_jerk_z_end", "speed_at_lockup")}
 
 
 @dataclass
