@@ -301,3 +301,63 @@ def diagnose(rec: Recording, launches: list[Launch] | None = None, *,
         win.flags = list(dict.fromkeys(win.flags))
         windows.append(win)
     return Diagnosis(windows, list(launches), notes)
+
+
+@dataclass
+class LaunchAnalysis:
+    """The launches, their KPIs, the gear changes and the derived signals of one recording.
+
+    Attributes
+    ----------
+    launches
+        Every launch from standstill (:func:`~dctval.launch.detect.detect_launches`).
+    kpis
+        One :class:`~dctval.launch.results.LaunchKPIs` per launch.
+    shifts
+        Every gear change (:func:`~dctval.launch.shifts.detect_shifts`).
+    derived
+        Name → provenance of each signal derived and added to the recording.
+    """
+
+    launches: list[Launch]
+    kpis: list
+    shifts: list
+    derived: dict[str, str]
+
+
+def analyse_launches(rec: Recording, ratios=None, config=None) -> LaunchAnalysis:
+    """Derive what the recording lacks, find launches and shifts, compute the KPIs.
+
+    Parameters
+    ----------
+    rec
+        Decoded test or simulation; the derived signals (slave speed from shaft or wheel
+        speeds with ``ratios``, vehicle speed from the wheels, acceleration from the speed) are
+        added to it (:func:`~dctval.launch.lockup.add_derived_signals`).
+    ratios
+        :class:`~dctval.launch.lockup.DriveRatios` of this car, or ``None`` (never a preset's).
+    config
+        :class:`~dctval.launch.config.LaunchConfig`.
+    """
+    import warnings
+
+    from dctval.launch.kpis import launch_kpis
+    from dctval.launch.lockup import add_derived_signals
+    from dctval.launch.shifts import detect_shifts
+
+    added = add_derived_signals(rec, ratios, config)
+    launches = detect_launches(rec, config, ratios=ratios)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")         # the same text goes into each KPI's warnings
+        kpis = [launch_kpis(rec, launch, config, warn=False) for launch in launches]
+    return LaunchAnalysis(launches, kpis, detect_shifts(rec, config),
+                          {name: rec[name].source.signal for name in added})
+
+
+def load_drive_ratios(path):
+    """:class:`~dctval.launch.lockup.DriveRatios` from a vehicle parameter TOML file (the
+    gear ratios, final drives and tyre radius of the car the log comes from)."""
+    from dctval.launch.lockup import DriveRatios
+    from dctval.model.params_toml import load_params
+
+    return DriveRatios.from_params(load_params(path), str(path))

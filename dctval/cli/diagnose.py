@@ -57,33 +57,20 @@ def _fmt(value, scale: float) -> str:
 def run(args: argparse.Namespace) -> int:
     """Decode, detect, compute, print."""
     import json
-    import warnings
 
-    from dctval.app.diagnosis import diagnose
+    from dctval.app.diagnosis import analyse_launches, diagnose, load_drive_ratios
     from dctval.core.errors import InputError
     from dctval.io.data_warnings import data_warnings
     from dctval.io.decode import load_recording
-    from dctval.launch.detect import detect_launches
-    from dctval.launch.kpis import launch_kpis
-    from dctval.launch.lockup import DriveRatios, add_derived_signals
     from dctval.launch.results import kpi_display
-    from dctval.launch.shifts import detect_shifts
 
     if not args.log.is_file():
         raise InputError(args.log, "log file not found")
-    ratios = None
-    if args.params is not None:
-        from dctval.model.params_toml import load_params
-
-        ratios = DriveRatios.from_params(load_params(args.params), str(args.params))
+    ratios = load_drive_ratios(args.params) if args.params is not None else None
     rec = load_recording(args.log, args.dbc, args.map)
     lost = data_warnings(rec)
-    derived = add_derived_signals(rec, ratios)
-    launches = detect_launches(rec, ratios=ratios)
-    shifts = detect_shifts(rec)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # the same text goes into each KPI's warnings
-        table = [launch_kpis(rec, launch, warn=False) for launch in launches]
+    analysis = analyse_launches(rec, ratios)
+    launches, table, shifts = analysis.launches, analysis.kpis, analysis.shifts
     diag = diagnose(rec, launches)
     message = None
     if not launches:
@@ -100,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         out = {"log": str(args.log),
                "launches": [row.to_dict() for row in table],
                "shifts": [sh.to_dict() for sh in shifts],
-               "derived_signals": {n: rec[n].source.signal for n in derived},
+               "derived_signals": analysis.derived,
                "time_origin": min((sig.t[0] for sig in rec if len(sig)), default=0.0),
                "peaks": [{k: _clean(v) for k, v in p.items()} for p in d["peaks"]],
                "minor_peaks": d["minor_peaks"],
@@ -137,8 +124,8 @@ def run(args: argparse.Namespace) -> int:
     for sh in shifts:
         print(f"  {sh.time - origin:8.2f} s  {sh.from_gear} → {sh.to_gear}  {sh.kind:<9} "
               f"duration {_fmt(sh.duration, 1.0):>6} s")
-    for name in derived:
-        print(f"derived signal {name}: {rec[name].source.signal}")
+    for name, how in analysis.derived.items():
+        print(f"derived signal {name}: {how}")
     for win in diag.windows:
         tag = f"launch {win.launch}" if win.launch is not None else "whole recording"
         print(f"\npeaks, {tag} ({win.t0 - origin:.2f}-{win.t1 - origin:.2f} s):")

@@ -152,3 +152,44 @@ def test_production_sample_regenerated_from_todays_model(tmp_path, capsys):
     assert json.loads(log.with_suffix(".truth.json").read_text()) == \
         json.loads(json.dumps(truth))
     _check_against_truth(_diagnose_json(capsys, log), truth)
+
+
+def _production_launch_and_shift() -> Recording:
+    """A launch (lock-up 2.5 s) and a 1→2 upshift whose ratio moves from 3.9 to 4.3 s,
+    gear signal at 4.1 s, as canonical quantities for the production DBC."""
+    fs = 1000.0
+    t = np.arange(int(7 * fs)) / fs
+    r1, r2 = 3.5 * 4.8 / 0.312, 2.087 * 4.8 / 0.312            # [rad/m]
+    v = 2.0 * np.clip(t - 1.2, 0, None)
+    r = np.interp(t, [0, 3.9, 4.3, 7], [r1, r1, r2, r2])
+    slipping = np.interp(t, [0, 1.0, 1.5, 2.5, 7], [85, 85, 190, r1 * v[2500], 0])
+    engine = np.where(t < 2.5, slipping, r * v)
+    gear = np.where(t < 4.1, 1.0, 2.0)
+    sig = [("engine_speed", engine, "rad/s"), ("vehicle_speed", v, "m/s"),
+           ("accelerator_pedal", np.where(t >= 1.0, 0.3, 0.0), "1"), ("gear", gear, "1"),
+           ("engine_torque", np.where(t >= 1.0, 120.0, 5.0), "N·m")]
+    sig += [(f"wheel_speed_{c}", v * (1.01 if c[0] == "f" else 1.0), "m/s")
+            for c in ("fl", "fr", "rl", "rr")]
+    return Recording([Signal(n, t, x, u) for n, x, u in sig])
+
+
+def test_diagnose_lists_shifts_in_the_launches_time_base(tmp_path, capsys):
+    from dctval.io.dbc import load_dbc
+    from dctval.io.encode import encode_recording, write_log
+
+    frames = encode_recording(_production_launch_and_shift(), load_dbc(PRODUCTION_ARGS[1]),
+                              load_channel_map(PRODUCTION_ARGS[3]), seed=3,
+                              start_time=1.7e9)
+    log = tmp_path / "shift.blf"
+    write_log(frames, log)
+    out = _diagnose_json(capsys, log)
+    (k,) = out["launches"]
+    assert k["end"] - k["start"] == pytest.approx(1.5, abs=0.05)
+    (shift,) = out["shifts"]
+    assert (shift["from_gear"], shift["to_gear"], shift["kind"]) == (1, 2, "upshift")
+    assert shift["time"] - k["start"] == pytest.approx(3.1, abs=0.03)
+    # the 3 % bands around the two ratios are left at 3.93 s and reached at 4.28 s
+    assert shift["duration"] == pytest.approx(0.35, abs=0.05)
+    assert main(["diagnose", str(log), *PRODUCTION_ARGS]) == 0
+    text = capsys.readouterr().out
+    assert "1 → 2  upshift" in text and "duration" in text
