@@ -178,17 +178,34 @@ def resolution(values: np.ndarray) -> float:
     return 0.0
 
 
+def white_noise(values: np.ndarray) -> float:
+    """RMS of the white noise on a smooth signal [its unit], from its third differences.
+
+    A third difference of white noise σ has the variance 20·σ²; that of a smooth signal
+    sampled fast enough is near 0. The median absolute deviation keeps the estimate robust
+    against the signal's own steps (a launch, a quantisation step).
+    """
+    x = np.asarray(values, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if x.size < 10:
+        return 0.0
+    d3 = np.diff(x, 3)
+    return float(1.4826 * np.median(np.abs(d3 - np.median(d3))) / math.sqrt(20.0))
+
+
 def jerk_band(rate: float, step: float, derivative: int, noise: float = 0.3,
-              cap: float | None = None, floor: float = 2.0) -> float:
+              cap: float | None = None, floor: float = 2.0, sensor_noise: float = 0.0
+              ) -> float:
     r"""Band limit of a jerk [Hz] that a signal of this rate and resolution can hold.
 
-    Quantisation by ``step`` adds white noise of variance step²/12 spread over 0…rate/2. A
-    derivative of order *k* (1 for an acceleration, 2 for a speed) low-passed at f_c turns it
-    into jerk noise of RMS
+    Quantisation by ``step`` q adds white noise of variance q²/12 spread over 0…rate/2 (a
+    sensor adds its own, ``sensor_noise``; σ is the larger of the two). A derivative of order
+    *k* (1 for an acceleration, 2 for a speed) low-passed at f_c turns it into jerk noise of RMS
 
     .. math::
 
-        \sigma_j = \frac{q}{\sqrt{12}} (2\pi)^k \sqrt{\frac{f_c^{2k+1}}{(2k+1)\,f_s/2}}
+        \sigma_j = \sigma \, (2\pi)^k \sqrt{\frac{f_c^{2k+1}}{(2k+1)\,f_s/2}},
+        \qquad \sigma = \max(q/\sqrt{12}, \sigma_n)
 
     (a brick-wall approximation of the zero-phase Butterworth). The band is the f_c at which
     σ_j equals ``noise``, at most 0.4·rate (and ``cap``), at least ``floor``.
@@ -199,10 +216,13 @@ def jerk_band(rate: float, step: float, derivative: int, noise: float = 0.3,
         Sample rate of the source signal [Hz].
     step
         Its quantisation step [m/s for a speed, m/s² for an acceleration]; 0 for none.
+    noise
+        Allowed RMS jerk from the quantisation (and sensor noise) [m/s³].
+    sensor_noise
+        White noise of the signal (:func:`white_noise`) [its unit]; the band accounts for
+        the larger of it and step/√12.
     derivative
         1 (jerk from an acceleration) or 2 (from a speed).
-    noise
-        Allowed RMS jerk from the quantisation [m/s³].
     cap
         Upper limit [Hz] (the configured accelerometer cut-off).
     floor
@@ -214,10 +234,10 @@ def jerk_band(rate: float, step: float, derivative: int, noise: float = 0.3,
         Band limit [Hz].
     """
     hi = 0.4 * rate if cap is None else min(cap, 0.45 * rate)
-    if not step > 0:
+    sigma = max(step / math.sqrt(12.0), sensor_noise)
+    if not sigma > 0:
         return float(hi)
     k = derivative
-    sigma = step / math.sqrt(12.0)
     fc = ((noise / (sigma * (2 * math.pi) ** k)) ** 2 * (2 * k + 1) * rate / 2.0) \
         ** (1.0 / (2 * k + 1))
     return float(min(max(fc, floor), hi))

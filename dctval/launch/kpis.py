@@ -40,6 +40,7 @@ from dctval.launch.jerk import (
     signal_uniform,
     speed_jerk_note,
     to_uniform,
+    white_noise,
 )
 from dctval.launch.lockup import DriveRatios, driven_wheel_speed, is_derived
 from dctval.launch.results import LaunchKPIs
@@ -154,10 +155,16 @@ def _accel(rec: Recording, axis: str, t0: float, t1: float
     return signal_uniform(s, None, t0, t1)
 
 
-def _band(cfg: LaunchConfig, rate: float, step: float, derivative: int,
-          forced: float | None, cap: float | None) -> float:
-    band = jerk_band(rate, step, derivative, cfg.jerk_noise, cap, cfg.jerk_min_band)
-    return band if forced is None else min(forced, band)
+def _band(cfg: LaunchConfig, rate: float, raw: np.ndarray, derivative: int,
+          forced: float | None, cap: float | None) -> tuple[float, float]:
+    """Jerk band [Hz] of a source signal from its raw samples, and its quantisation step.
+
+    A production signal (below :data:`SLOW_RATE`) also has its measured white noise counted;
+    an accelerometer at the rig's 1 kHz keeps the configured cut-off unless coarse."""
+    step = resolution(raw)
+    sensor = white_noise(raw) if rate < SLOW_RATE else 0.0
+    band = jerk_band(rate, step, derivative, cfg.jerk_noise, cap, cfg.jerk_min_band, sensor)
+    return (band if forced is None else min(forced, band)), step
 
 
 def _jerk_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPIs,
@@ -178,8 +185,8 @@ def _jerk_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPI
             t, a, fs = acc
             name = _source_name(rec, f"accel_{axis}")
             raw = rec.quantity(f"accel_{axis}")
-            step = resolution(raw.values[(raw.t >= t0) & (raw.t <= t1)])
-            band = _band(cfg, fs, step, 1, forced, cfg.jerk_cutoff)
+            band, step = _band(cfg, fs, raw.values[(raw.t >= t0) & (raw.t <= t1)], 1, forced,
+                               cfg.jerk_cutoff)
             if band < cfg.jerk_cutoff:
                 notes.append(f"jerk_{axis} from {name} ({fs:.0f} Hz"
                              + (f", {step:.3g} m/s² steps" if step else "")
@@ -195,8 +202,9 @@ def _jerk_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPI
             if sp is not None:
                 st = sp[2] if sp[2] != "vehicle_speed" else _source_name(rec, "vehicle_speed")
                 t, v, fs = to_uniform(sp[0], sp[1], None, t0, t1)
-                step = resolution(sp[1][(sp[0] >= t0) & (sp[0] <= t1)])
-                band = min(_band(cfg, fs, step, 2, forced, None), 0.4 * fs)
+                band, _ = _band(cfg, fs, sp[1][(sp[0] >= t0) & (sp[0] <= t1)], 2, forced,
+                                None)
+                band = min(band, 0.4 * fs)
                 t, j = band_limited_derivative(t, v, band, cfg.jerk_filter_order, 2)
                 text = speed_jerk_note(st, fs, band)
                 if warn:
@@ -241,9 +249,8 @@ def _drivability_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: La
         if sp is not None:
             t, v, fs = to_uniform(sp[0], sp[1], None, t0, t1)
             # the speed's steps are smoothed over the band a speed-derived jerk holds
-            step = resolution(sp[1][(sp[0] >= t0) & (sp[0] <= t1)])
-            v = lowpass_zero_phase(v, fs, jerk_band(fs, step, 2, cfg.jerk_noise, None,
-                                                    cfg.jerk_min_band))
+            band, _ = _band(cfg, fs, sp[1][(sp[0] >= t0) & (sp[0] <= t1)], 2, None, None)
+            v = lowpass_zero_phase(v, fs, band)
             acc = (t, np.gradient(v, t), fs)
     if acc is not None and len(acc[0]) > 10:
         t, a, _ = acc
