@@ -355,9 +355,57 @@ def analyse_launches(rec: Recording, ratios=None, config=None) -> LaunchAnalysis
 
 
 def load_drive_ratios(path):
-    """:class:`~dctval.launch.lockup.DriveRatios` from a vehicle parameter TOML file (the
-    gear ratios, final drives and tyre radius of the car the log comes from)."""
-    from dctval.launch.lockup import DriveRatios
-    from dctval.model.params_toml import load_params
+    """:class:`~dctval.launch.lockup.DriveRatios` of the car a log comes from.
 
-    return DriveRatios.from_params(load_params(path), str(path))
+    Either a vehicle parameter TOML of the model (:func:`~dctval.model.params_toml.load_params`:
+    gears 1 and 2, their final drives, the tyre radius), or a small vehicle file::
+
+        [vehicle]
+        gear_ratios = [3.5, 2.087, 1.343, 0.933, 0.974, 0.778, 0.653]   # gear 1, 2, … [1]
+        final_drive = [4.8, 4.8, 4.8, 4.8, 3.429, 3.429, 3.429]        # per gear, or one number
+        tyre = "225/45 R17"          # or tyre_radius = 0.308 [m]
+
+    Raises
+    ------
+    InputError
+        A missing or malformed entry, naming the file and key.
+    """
+    from dctval.core.errors import InputError
+    from dctval.core.tomlfile import read_toml
+    from dctval.launch.lockup import DriveRatios, tyre_rolling_radius
+
+    data = read_toml(path, "vehicle file")
+    table = data.get("vehicle")
+    if not isinstance(table, dict):
+        from dctval.model.params_toml import load_params
+
+        return DriveRatios.from_params(load_params(path), str(path))
+
+    def numbers(key: str, value) -> list[float]:
+        values = value if isinstance(value, list) else [value]
+        if not values or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                 and v > 0 for v in values):
+            raise InputError(path, "must be a positive number or a list of them",
+                             f"key vehicle.{key}")
+        return [float(v) for v in values]
+
+    if "gear_ratios" not in table:
+        raise InputError(path, "missing gear_ratios (gear 1, 2, …)", "key vehicle.gear_ratios")
+    gears = numbers("gear_ratios", table["gear_ratios"])
+    finals = numbers("final_drive", table.get("final_drive", float("nan"))) \
+        if "final_drive" in table else []
+    if len(finals) == 1:
+        finals = finals * len(gears)
+    if finals and len(finals) != len(gears):
+        raise InputError(path, f"{len(finals)} final drives for {len(gears)} gears",
+                         "key vehicle.final_drive")
+    if "tyre" in table:
+        try:
+            radius = tyre_rolling_radius(str(table["tyre"]))
+        except ValueError as exc:
+            raise InputError(path, str(exc), "key vehicle.tyre") from None
+    elif "tyre_radius" in table:
+        radius = numbers("tyre_radius", table["tyre_radius"])[0]
+    else:
+        radius = float("nan")
+    return DriveRatios(dict(enumerate(gears, 1)), dict(enumerate(finals, 1)), radius, str(path))

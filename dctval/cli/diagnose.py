@@ -25,9 +25,10 @@ def add_parser(subparsers) -> None:
                         help="CAN log (.blf .asc .mf4 .trc .log .csv …)")
     add_dbc_arguments(parser)
     parser.add_argument("--params", type=Path, metavar="TOML",
-                        help="vehicle parameter file of THIS car: its gear ratios, final drives "
-                        "and tyre radius derive a clutch slave speed from output-shaft or wheel "
-                        "speeds (without it, lock-up comes from the settling speed ratio)")
+                        help="parameter file or [vehicle] file (gear_ratios, final_drive, tyre "
+                        "= \"225/45 R17\") of THIS car: its ratios derive a clutch slave speed "
+                        "from output-shaft or wheel speeds (without it, lock-up comes from the "
+                        "settling speed ratio; a preset is never assumed)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
     parser.add_argument("--plot", type=Path, metavar="DIR",
                         help="write spectrum and spectrogram PNGs per launch to DIR")

@@ -21,6 +21,8 @@ their provenance (``SignalSource(message="derived", signal="derived from …")``
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,6 +66,28 @@ class DriveRatios:
         g = params.gears
         return cls({1: g.first.ratio, 2: g.second.ratio}, {1: g.final1.ratio, 2: g.final2.ratio},
                    float(params.tyre.radius), source or ", ".join(params.source))
+
+
+_TYRE = re.compile(r"^\s*(\d{3})\s*/\s*(\d{2})\s*Z?R\s*(\d{2}(?:\.\d)?)\s*$", re.I)
+
+
+def tyre_rolling_radius(size: str) -> float:
+    """Dynamic rolling radius [m] of a tyre size such as ``"225/45 R17"``.
+
+    Unloaded diameter D = rim + 2 · width · aspect ratio; the rolling circumference is
+    taken as 3.05 · D (the ETRTO rule for passenger-car tyres), so r = 3.05·D / (2π) ≈ 0.971·D/2.
+
+    Raises
+    ------
+    ValueError
+        The text is no ``width/aspect Rrim`` size.
+    """
+    m = _TYRE.match(size)
+    if not m:
+        raise ValueError(f"tyre size {size!r} is not of the form '225/45 R17'")
+    width, aspect, rim = float(m.group(1)) * 1e-3, float(m.group(2)) / 100.0, float(m.group(3))
+    diameter = rim * 0.0254 + 2.0 * width * aspect
+    return 3.05 * diameter / (2.0 * math.pi)
 
 
 def is_derived(sig: Signal) -> bool:

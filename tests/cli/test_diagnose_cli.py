@@ -193,3 +193,19 @@ def test_diagnose_lists_shifts_in_the_launches_time_base(tmp_path, capsys):
     assert main(["diagnose", str(log), *PRODUCTION_ARGS]) == 0
     text = capsys.readouterr().out
     assert "1 → 2  upshift" in text and "duration" in text
+
+
+def test_a_vehicle_file_gives_the_ratios(tmp_path, capsys):
+    vehicle = tmp_path / "car.toml"
+    vehicle.write_text('[vehicle]\ngear_ratios = [3.5, 2.087, 1.343]\nfinal_drive = 4.8\n'
+                       'tyre = "225/45 R17"\n')
+    out = _diagnose_json(capsys, PRODUCTION, "--params", str(vehicle))
+    (k,) = out["launches"]
+    assert k["lockup_evidence"] == "derived_slave_speed" and str(vehicle) in k["lockup_detail"]
+    truth = json.loads(PRODUCTION.with_suffix(".truth.json").read_text())
+    assert k["starting_time"] == pytest.approx(truth["starting_time"], abs=0.1)
+    vehicle.write_text('[vehicle]\ngear_ratios = [3.5, 2.087]\nfinal_drive = [4.8]\n'
+                       'tyre = "225/45"\n')
+    assert main(["diagnose", str(PRODUCTION), *PRODUCTION_ARGS, "--params", str(vehicle)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "car.toml" in err and "vehicle.tyre" in err

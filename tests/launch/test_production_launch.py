@@ -332,3 +332,14 @@ def test_a_map_naming_missing_signals_is_no_evidence():
     rec.channel_map = ChannelMap({"clutch_slipping": "TCM.Flag"})
     (launch,) = detect_launches(rec)
     assert launch.lockup_evidence == "none" and not launch.lockup
+
+
+def test_tyre_size_gives_the_etrto_rolling_radius():
+    from dctval.launch.lockup import tyre_rolling_radius
+
+    # 225/45 R17: D = 431.8 + 2·101.25 mm = 634.3 mm; rolling circumference 3.05·D
+    assert tyre_rolling_radius("225/45 R17") == pytest.approx(3.05 * 0.6343 / (2 * np.pi))
+    assert tyre_rolling_radius("205/55ZR16") == pytest.approx(
+        3.05 * (16 * 0.0254 + 2 * 0.205 * 0.55) / (2 * np.pi))
+    with pytest.raises(ValueError, match="225/45 R17"):
+        tyre_rolling_radius("225/45")
