@@ -65,3 +65,27 @@ def test_speed_jerk_agrees_with_the_accelerometer_over_its_band(rig, stem):
     assert accel.jerk_band_x == speed.jerk_band_x
     assert speed.max_jerk_x == pytest.approx(accel.max_jerk_x, rel=0.15)
     assert speed.rms_jerk_x == pytest.approx(accel.rms_jerk_x, rel=0.15)
+
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_without_clutch_speeds_the_speed_ratio_finds_the_same_lockup(rig, stem):
+    """Unmap the TCU's clutch speeds: engine / driven-wheel speed settles at the lock-up the
+    clutch speeds show (±20 ms on dry, class-B road, wet and a 10 % slope), and the slip from
+    the settled ratio gives the slip work within 5 %."""
+    from dctval.core.channels import ChannelMap
+    from dctval.launch.detect import detect_launches
+    from dctval.launch.kpis import launch_kpis
+
+    rec, launch = rig[stem]
+    full = rec.channel_map
+    reference = launch_kpis(rec, launch, warn=False)
+    try:
+        rec.channel_map = ChannelMap({k: v for k, v in full.channels.items()
+                                      if k not in ("clutch1_speed", "clutch2_speed")})
+        (blind,) = detect_launches(rec)
+        k = launch_kpis(rec, blind, warn=False)
+    finally:
+        rec.channel_map = full
+    assert blind.lockup_evidence == "speed_ratio" and k.slip_source == "speed_ratio"
+    assert k.starting_time == pytest.approx(reference.starting_time, abs=0.02)
+    assert k.slip_work == pytest.approx(reference.slip_work, rel=0.05)
