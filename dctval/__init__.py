@@ -22,6 +22,8 @@ _LAZY = {
     "simulate": "dctval.model.simulate",
     "detect_launches": "dctval.launch.detect",
     "launch_kpis": "dctval.launch.kpis",
+    "LaunchKPIs": "dctval.launch.results",
+    "detect_shifts": "dctval.launch.shifts",
     "iso18571": "dctval.validate.iso18571",
     "sprague_geers": "dctval.validate.metrics",
     "russell": "dctval.validate.metrics",

@@ -110,7 +110,9 @@ def test_rig_dbc_resolutions(rig):
 
 def test_rig_map_covers_every_quantity_with_convertible_units(rig):
     channel_map = load_channel_map(RIG_MAP)
-    assert set(channel_map.channels) == set(QUANTITIES)
+    # production-car quantities the rig's TCU does not send (its clutch speeds stand in)
+    production_only = {"clutch_slipping", "input_shaft_speed", "output_shaft_speed"}
+    assert set(channel_map.channels) == set(QUANTITIES) - production_only
     signals = {f"{m.name}.{s.name}": s for m in rig.messages for s in m.signals}
     for quantity, name in channel_map.channels.items():
         assert name in signals, name

@@ -343,3 +343,25 @@ def test_tyre_size_gives_the_etrto_rolling_radius():
         3.05 * (16 * 0.0254 + 2 * 0.205 * 0.55) / (2 * np.pi))
     with pytest.raises(ValueError, match="225/45 R17"):
         tyre_rolling_radius("225/45")
+
+
+def test_production_map_names_dbc_signals_with_convertible_units():
+    from pathlib import Path
+
+    from dctval.core.channels import QUANTITIES, load_channel_map, si_conversion
+    from dctval.io.dbc import load_dbc
+
+    root = Path(__file__).resolve().parents[2] / "dbc"
+    dbc = load_dbc(root / "production_dct.dbc")
+    cmap = load_channel_map(root / "production_dct.map.toml")
+    signals = {f"{m.name}.{s.name}": (m, s) for m in dbc.messages for s in m.signals}
+    for quantity, name in cmap.channels.items():
+        message, sig = signals[name]
+        assert si_conversion(sig.unit or "", name)[0] == QUANTITIES[quantity], quantity
+        # TCM_Status arrives with 7 of its 8 bytes: what is mapped must fit in them
+        if message.name == "TCM_Status":
+            assert sig.start + sig.length <= 56, name
+    # the profile of a production car: no clutch speeds, clutch torques or accelerometer
+    assert not {"clutch1_speed", "clutch2_speed", "clutch1_torque", "accel_x",
+                "accel_z"} & set(cmap.channels)
+    assert {m.cycle_time for m in dbc.messages} == {10, 20}
