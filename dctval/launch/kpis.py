@@ -240,6 +240,28 @@ def _comfort_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: Launch
             out[key] = vals[name]
 
 
+def _accel_sign_check(rec: Recording, launch: Launch, notes: list[str]) -> None:
+    """Warn when accel_x falls while the vehicle speed rises (an ESP sensor's sign
+    convention: one production car's reads negative while speeding up)."""
+    acc = _accel(rec, "x", launch.start, launch.end + 1.0)
+    sp = vehicle_speed_signal(rec)
+    if acc is None or sp is None:
+        return
+    t, a, fs = acc
+    if t.size < 10:
+        return
+    band = min(2.0, 0.2 * fs)
+    dv = np.gradient(lowpass_zero_phase(np.interp(t, sp[0], sp[1]), fs, band), t)
+    a = lowpass_zero_phase(a, fs, band)
+    if np.std(a) == 0 or np.std(dv) == 0 or np.max(np.abs(dv)) < 0.3:
+        return
+    c = float(np.corrcoef(a, dv)[0, 1])
+    if c < -0.5:
+        notes.append(f"{_source_name(rec, 'accel_x')} falls while the vehicle speed rises "
+                     f"(correlation {c:.2f} with its derivative): its sign looks inverted; "
+                     "acceleration KPIs use it as logged — fix the sign in the DBC or map")
+
+
 def _drivability_kpis(rec: Recording, launch: Launch, cfg: LaunchConfig, out: LaunchKPIs,
                       notes: list[str]) -> None:
     t0, t1 = launch.start - _PAD, launch.end + cfg.shuffle_tail + _PAD
@@ -319,6 +341,7 @@ def launch_kpis(rec: Recording, launch: Launch, config: LaunchConfig | None = No
     _jerk_kpis(rec, launch, cfg, out, notes, warn, jerk_bands, jerk_source)
     _drivability_kpis(rec, launch, cfg, out, notes)
     _comfort_kpis(rec, launch, cfg, out, notes)
+    _accel_sign_check(rec, launch, notes)
     out.warnings = notes
     return out
 

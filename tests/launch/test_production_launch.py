@@ -365,3 +365,21 @@ def test_production_map_names_dbc_signals_with_convertible_units():
     assert not {"clutch1_speed", "clutch2_speed", "clutch1_torque", "accel_x",
                 "accel_z"} & set(cmap.channels)
     assert {m.cycle_time for m in dbc.messages} == {10, 20}
+
+
+def test_an_esp_accelerometer_with_the_opposite_sign_is_named():
+    fs = 1000.0
+    t = np.arange(int(8 * fs)) / fs
+    a = np.where(t < 2, 0.0, np.where(t < 3, 1 - np.cos(np.pi * (t - 2)), 2.0))
+    v = np.cumsum(a) / fs
+    pedal = np.where(t > 1.9, 0.3, 0.0)
+
+    def log(sign):
+        return Recording([Signal("accel_x", t[::20], _q(sign * a[::20], 0.15), "m/s²"),
+                          Signal("vehicle_speed", t[::20], _q(v[::20], KMH_STEP), "m/s"),
+                          Signal("accelerator_pedal", t[::10], pedal[::10], "1")])
+    launch = detect_launches(log(1))[0]
+    launch = type(launch)(launch.start, 3.5, True, 0, launch.onset)
+    assert not any("sign looks inverted" in w for w in launch_kpis(log(1), launch).warnings)
+    flipped = launch_kpis(log(-1), launch, warn=False)
+    assert any("accel_x falls while the vehicle speed rises" in w for w in flipped.warnings)
