@@ -157,45 +157,62 @@ class _Evidence:
                            + (f" or {100 * cfg.ratio_tolerance:g} %" if kind != "clutch_speed"
                               else "") + f" for {cfg.lockup_hold:g} s")
             return
-        self.wheel = None
-        if self.master is not None:
-            w = driven_wheel_speed(rec)
-            if w is not None:
-                self.wheel = np.interp(grid, w[0], w[1], left=np.nan, right=np.nan)
-                self.wheel_name = w[2]
-                self.kind = "speed_ratio"
-                return
+        if self.master is not None and driven_wheel_speed(rec) is not None:
+            self.kind = "speed_ratio"
+            return
         self.flag = _on_grid(rec, "clutch_slipping", grid)
         if self.flag is not None:
             self.kind = "slip_flag"
             self.flag_name = rec.quantity_source("clutch_slipping")
 
-    def find(self, i_start: int, stop: int, rec: Recording) -> tuple[int | None, str, float]:
-        """Lock-up index in [i_start, stop] (or None), the detail line, the settled ratio."""
+    def _ratio(self, i_start: int, stop: int, rec: Recording
+               ) -> tuple[int | None, str, float, str] | None:
+        if self.master is None:
+            return None
+        t0, t1 = self.grid[i_start], self.grid[stop]
+        w = driven_wheel_speed(rec, t0, t1)     # the axle that pulls in this launch
+        if w is None:
+            return None
         cfg = self.cfg
+        wheel = np.interp(self.grid, w[0], w[1], left=np.nan, right=np.nan)
+        found = settled_ratio_lockup(self.grid, self.master, wheel, i_start, stop, cfg)
+        detail = (f"engine_speed / {w[2]} settled within ±{100 * cfg.ratio_tolerance:g} % "
+                  f"for {cfg.ratio_hold:g} s")
+        if found is None:
+            return None, detail + ": never settled", float("nan"), "speed_ratio"
+        i, r_star = found
+        return i, f"{detail} at {r_star:.4g} rad/m", r_star, "speed_ratio"
+
+    def find(self, i_start: int, stop: int, rec: Recording
+             ) -> tuple[int | None, str, float, str]:
+        """Lock-up index in [i_start, stop] (or None), the detail line, the settled ratio and
+        the evidence used."""
+        cfg = self.cfg
+        nan = float("nan")
         if self.kind in ("clutch_speed", "derived_slave_speed"):
             k = np.searchsorted(self.lock_starts, i_start)
             if k < self.lock_starts.size and self.lock_starts[k] <= stop:
-                return int(self.lock_starts[k]), self.detail, float("nan")
-            return None, self.detail, float("nan")
+                return int(self.lock_starts[k]), self.detail, nan, self.kind
+            if self.kind == "derived_slave_speed":
+                # ratios or a tyre radius a few % off keep a derived slave from ever meeting
+                # the engine speed; the speed ratio needs neither
+                found = self._ratio(i_start, stop, rec)
+                if found is not None and found[0] is not None:
+                    return (found[0], f"the derived slave speed never met engine_speed "
+                            f"({self.detail}): check the ratios; {found[1]}", found[2],
+                            "speed_ratio")
+            return None, self.detail, nan, self.kind
         if self.kind == "speed_ratio":
-            t0, t1 = self.grid[i_start], self.grid[stop]
-            w = driven_wheel_speed(rec, t0, t1)     # the axle that pulls in this launch
-            wheel = np.interp(self.grid, w[0], w[1], left=np.nan, right=np.nan)
-            found = settled_ratio_lockup(self.grid, self.master, wheel, i_start, stop, cfg)
-            detail = (f"engine_speed / {w[2]} settled within ±{100 * cfg.ratio_tolerance:g} % "
-                      f"for {cfg.ratio_hold:g} s (no clutch speeds)")
-            if found is None:
-                return None, detail + ": never settled", float("nan")
-            i, r_star = found
-            return i, f"{detail} at {r_star:.4g} rad/m", r_star
+            found = self._ratio(i_start, stop, rec)
+            if found is not None:
+                return found[0], found[1] + " (no clutch speeds)", found[2], found[3]
         if self.kind == "slip_flag":
             hold = max(int(round(cfg.lockup_hold * cfg.detect_rate)), 1)
             i = slip_flag_lockup(self.flag, i_start, stop, hold)
             detail = (f"TCU slip flag {self.flag_name} cleared for {cfg.lockup_hold:g} s "
                       "(a TCU may clear it late: it covers micro-slip)")
-            return i, detail, float("nan")
-        return None, self.detail, float("nan")
+            return i, detail, nan, self.kind
+        return None, self.detail, nan, self.kind
 
 
 def detect_launches(rec: Recording, config: LaunchConfig | None = None, *,
@@ -274,7 +291,7 @@ def detect_launches(rec: Recording, config: LaunchConfig | None = None, *,
             long_enough = (ends - starts >= hold) | (i_moving + ends > stop)
             if long_enough.any():
                 stop = i_moving + int(starts[np.argmax(long_enough)])
-        i_lock, detail, ratio = evidence.find(i_start, stop, rec)
+        i_lock, detail, ratio, kind = evidence.find(i_start, stop, rec)
         if i_lock is not None:
             i_end, lockup = i_lock, True
         else:
@@ -290,7 +307,7 @@ def detect_launches(rec: Recording, config: LaunchConfig | None = None, *,
         if i_end <= i_start:
             continue
         launches.append(Launch(float(grid[i_start]), float(grid[i_end]), lockup,
-                               len(launches), onset, evidence.kind, detail, ratio))
+                               len(launches), onset, kind, detail, ratio))
         # the next launch needs the car standing again
         if speed is not None:
             rest = np.flatnonzero(standstill[i_end:])

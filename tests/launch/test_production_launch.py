@@ -383,3 +383,13 @@ def test_an_esp_accelerometer_with_the_opposite_sign_is_named():
     assert not any("sign looks inverted" in w for w in launch_kpis(log(1), launch).warnings)
     flipped = launch_kpis(log(-1), launch, warn=False)
     assert any("accel_x falls while the vehicle speed rises" in w for w in flipped.warnings)
+
+
+def test_a_derived_slave_speed_with_a_wrong_tyre_radius_falls_back_to_the_ratio():
+    rec = production_log()
+    wrong = DriveRatios({1: GEAR1}, {1: FINAL}, RADIUS * 0.95, "wrong radius")
+    (launch,) = detect_launches(rec, ratios=wrong)
+    # 5 % off: the derived slave never comes within 1.5 % of the engine speed
+    assert launch.lockup and launch.lockup_evidence == "speed_ratio"
+    assert "never met engine_speed" in launch.lockup_detail
+    assert launch.end == pytest.approx(2.5, abs=0.05)
