@@ -30,6 +30,13 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from dctval.core.recording import Recording, Signal, SignalSource
 from dctval.launch.config import DEFAULT_CONFIG, LaunchConfig
+from dctval.launch.jerk import (
+    band_limited_derivative,
+    jerk_band,
+    resolution,
+    to_uniform,
+    white_noise,
+)
 
 FRONT = ("wheel_speed_fl", "wheel_speed_fr")
 REAR = ("wheel_speed_rl", "wheel_speed_rr")
@@ -226,11 +233,15 @@ def add_derived_signals(rec: Recording, ratios: DriveRatios | None = None,
             added.append("vehicle_speed")
     if rec.has_quantity("vehicle_speed") and "accel_x_from_speed" not in rec.names:
         s = rec.quantity("vehicle_speed")
-        if len(s) >= 3:
-            t, idx = np.unique(s.t, return_index=True)
-            a = np.gradient(s.values.astype(np.float64)[idx], t)
+        if len(s) >= 16:
+            t, v, fs = to_uniform(s.t, s.values)
+            # the band a jerk from this speed holds: its steps and noise stay out of the slope
+            band = jerk_band(fs, resolution(s.values), 2, cfg.jerk_noise, None,
+                             cfg.jerk_min_band, white_noise(s.values))
+            t, a = band_limited_derivative(t, v, band, cfg.jerk_filter_order, 1, upsample=1)
             rec.add(_derived("accel_x_from_speed", t, a, "m/s²",
-                             f"d/dt of {rec.quantity_source('vehicle_speed')}"))
+                             f"d/dt of {rec.quantity_source('vehicle_speed')} low-passed at "
+                             f"{band:.3g} Hz"))
             added.append("accel_x_from_speed")
     for name in added:
         rec.log(f"{name}: {rec[name].source.signal}")
