@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from dctval.launch.results import kpi_unit
 from dctval.validate.align import AlignedLaunch
 from dctval.validate.iso18571 import ISO18571Result, iso18571
 from dctval.validate.metrics import russell, sprague_geers
@@ -24,16 +25,12 @@ RATED = {
     "jerk_z": ("vertical jerk", "m/s³"),
 }
 
-#: KPI criteria: tolerance key → (KPI name of dctval.launch.kpis, unit of the KPI).
+#: KPI criteria: tolerance key → (KPI name, its unit from dctval.launch.results).
 KPI_CRITERIA = {
-    "kpi.starting_time_abs": ("starting_time", "s"),
-    "kpi.slip_work_rel": ("slip_work", "J"),
-    "kpi.max_jerk_x_rel": ("max_jerk_x", "m/s³"),
-    "kpi.max_jerk_z_rel": ("max_jerk_z", "m/s³"),
-    "kpi.max_jerk_x_end_rel": ("max_jerk_x_end", "m/s³"),
-    "kpi.max_jerk_z_end_rel": ("max_jerk_z_end", "m/s³"),
-    "kpi.speed_at_lockup_abs": ("speed_at_lockup", "m/s"),
-}
+    f"kpi.{kpi}_{kind}": (kpi, kpi_unit(kpi)) for kpi, kind in (
+        ("starting_time", "abs"), ("slip_work", "rel"), ("max_jerk_x", "rel"),
+        ("max_jerk_z", "rel"), ("max_jerk_x_end", "rel"), ("max_jerk_z_end", "rel"),
+        ("speed_at_lockup", "abs"))}
 
 #: Spectral features compared, with their units.
 #:
