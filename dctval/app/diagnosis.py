@@ -301,3 +301,111 @@ def diagnose(rec: Recording, launches: list[Launch] | None = None, *,
         win.flags = list(dict.fromkeys(win.flags))
         windows.append(win)
     return Diagnosis(windows, list(launches), notes)
+
+
+@dataclass
+class LaunchAnalysis:
+    """The launches, their KPIs, the gear changes and the derived signals of one recording.
+
+    Attributes
+    ----------
+    launches
+        Every launch from standstill (:func:`~dctval.launch.detect.detect_launches`).
+    kpis
+        One :class:`~dctval.launch.results.LaunchKPIs` per launch.
+    shifts
+        Every gear change (:func:`~dctval.launch.shifts.detect_shifts`).
+    derived
+        Name → provenance of each signal derived and added to the recording.
+    """
+
+    launches: list[Launch]
+    kpis: list
+    shifts: list
+    derived: dict[str, str]
+
+
+def analyse_launches(rec: Recording, ratios=None, config=None) -> LaunchAnalysis:
+    """Derive what the recording lacks, find launches and shifts, compute the KPIs.
+
+    Parameters
+    ----------
+    rec
+        Decoded test or simulation; the derived signals (slave speed from shaft or wheel
+        speeds with ``ratios``, vehicle speed from the wheels, acceleration from the speed) are
+        added to it (:func:`~dctval.launch.lockup.add_derived_signals`).
+    ratios
+        :class:`~dctval.launch.lockup.DriveRatios` of this car, or ``None`` (never a preset's).
+    config
+        :class:`~dctval.launch.config.LaunchConfig`.
+    """
+    import warnings
+
+    from dctval.launch.kpis import launch_kpis
+    from dctval.launch.lockup import add_derived_signals
+    from dctval.launch.shifts import detect_shifts
+
+    added = add_derived_signals(rec, ratios, config)
+    launches = detect_launches(rec, config, ratios=ratios)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")         # the same text goes into each KPI's warnings
+        kpis = [launch_kpis(rec, launch, config, warn=False) for launch in launches]
+    return LaunchAnalysis(launches, kpis, detect_shifts(rec, config),
+                          {name: rec[name].source.signal for name in added})
+
+
+def load_drive_ratios(path):
+    """:class:`~dctval.launch.lockup.DriveRatios` of the car a log comes from.
+
+    Either a vehicle parameter TOML of the model (:func:`~dctval.model.params_toml.load_params`:
+    gears 1 and 2, their final drives, the tyre radius), or a small vehicle file::
+
+        [vehicle]
+        gear_ratios = [3.5, 2.087, 1.343, 0.933, 0.974, 0.778, 0.653]   # gear 1, 2, … [1]
+        final_drive = [4.8, 4.8, 4.8, 4.8, 3.429, 3.429, 3.429]        # per gear, or one number
+        tyre = "225/45 R17"          # or tyre_radius = 0.308 [m]
+
+    Raises
+    ------
+    InputError
+        A missing or malformed entry, naming the file and key.
+    """
+    from dctval.core.errors import InputError
+    from dctval.core.tomlfile import read_toml
+    from dctval.launch.lockup import DriveRatios, tyre_rolling_radius
+
+    data = read_toml(path, "vehicle file")
+    table = data.get("vehicle")
+    if not isinstance(table, dict):
+        from dctval.model.params_toml import load_params
+
+        return DriveRatios.from_params(load_params(path), str(path))
+
+    def numbers(key: str, value) -> list[float]:
+        values = value if isinstance(value, list) else [value]
+        if not values or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                 and v > 0 for v in values):
+            raise InputError(path, "must be a positive number or a list of them",
+                             f"key vehicle.{key}")
+        return [float(v) for v in values]
+
+    if "gear_ratios" not in table:
+        raise InputError(path, "missing gear_ratios (gear 1, 2, …)", "key vehicle.gear_ratios")
+    gears = numbers("gear_ratios", table["gear_ratios"])
+    finals = numbers("final_drive", table.get("final_drive", float("nan"))) \
+        if "final_drive" in table else []
+    if len(finals) == 1:
+        finals = finals * len(gears)
+    if finals and len(finals) != len(gears):
+        raise InputError(path, f"{len(finals)} final drives for {len(gears)} gears",
+                         "key vehicle.final_drive")
+    if "tyre" in table:
+        try:
+            radius = tyre_rolling_radius(str(table["tyre"]))
+        except ValueError as exc:
+            raise InputError(path, str(exc), "key vehicle.tyre") from None
+    elif "tyre_radius" in table:
+        radius = numbers("tyre_radius", table["tyre_radius"])[0]
+    else:
+        radius = float("nan")
+    return DriveRatios(dict(enumerate(gears, 1)), dict(enumerate(finals, 1)), radius, str(path))

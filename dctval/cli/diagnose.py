@@ -7,19 +7,13 @@ from pathlib import Path
 
 from dctval.cli._common import add_dbc_arguments
 
-#: KPIs shown in the text table with their SI unit (shown in the display units of
-#: :mod:`dctval.report.units`: kJ, kW, km/h, rpm).
-_TABLE = [("start", "s"), ("end", "s"), ("starting_time", "s"),
-          ("time_to_10kmh", "s"), ("time_to_20kmh", "s"),
-          ("slip_work", "J"), ("max_slip_power", "W"),
-          ("max_jerk_x", "m/s³"), ("max_jerk_z", "m/s³"),
-          ("rms_jerk_x", "m/s³"), ("rms_jerk_z", "m/s³"),
-          ("max_jerk_x_end", "m/s³"), ("max_jerk_z_end", "m/s³"),
-          ("speed_at_lockup", "m/s"), ("response_delay", "s"),
-          ("initial_kick", "m/s²"), ("engine_flare", "rad/s"),
-          ("shuffle_amplitude", "m/s²"), ("shuffle_frequency", "Hz"),
-          ("awx_rms", "m/s²"), ("awz_rms", "m/s²"),
-          ("vdv_z", "m/s^1.75"), ("mtvv_z", "m/s²")]
+#: KPIs shown in the text table (SI units from dctval.launch.results, shown in the display units of
+#: dctval.report.units).
+_TABLE = ("start", "end", "starting_time", "time_to_10kmh", "time_to_20kmh", "slip_work",
+          "max_slip_power", "max_slip_speed", "max_jerk_x", "max_jerk_z", "rms_jerk_x",
+          "rms_jerk_z", "max_jerk_x_end", "max_jerk_z_end", "jerk_band_x", "jerk_band_z",
+          "speed_at_lockup", "response_delay", "initial_kick", "engine_flare",
+          "shuffle_amplitude", "shuffle_frequency", "awx_rms", "awz_rms", "vdv_z", "mtvv_z")
 
 
 def add_parser(subparsers) -> None:
@@ -31,6 +25,11 @@ def add_parser(subparsers) -> None:
     parser.add_argument("log", type=Path, metavar="LOG",
                         help="CAN log (.blf .asc .mf4 .trc .log .csv …)")
     add_dbc_arguments(parser)
+    parser.add_argument("--params", type=Path, metavar="TOML",
+                        help="parameter file or [vehicle] file (gear_ratios, final_drive, tyre "
+                        "= \"225/45 R17\") of THIS car: its ratios derive a clutch slave speed "
+                        "from output-shaft or wheel speeds (without it, lock-up comes from the "
+                        "settling speed ratio; a preset is never assumed)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
     parser.add_argument("--plot", type=Path, metavar="DIR",
                         help="write diagnosis.html (interactive spectra and spectrograms, "
@@ -57,27 +56,23 @@ def _one_based(peak: dict) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Decode, detect, compute, print."""
-    import warnings
-
-    from dctval.app.diagnosis import diagnose
+    from dctval.app.diagnosis import analyse_launches, diagnose, load_drive_ratios
     from dctval.cli._common import check_output_folder
     from dctval.core.errors import InputError
     from dctval.io.data_warnings import data_warnings
     from dctval.io.decode import load_recording
-    from dctval.launch.detect import detect_launches
-    from dctval.launch.kpis import launch_kpis
+    from dctval.launch.results import kpi_unit
     from dctval.report.encoding import dumps
     from dctval.report.units import display_unit, fmt_display
 
     if not args.log.is_file():
         raise InputError(args.log, "log file not found")
     check_output_folder(args.plot)
+    ratios = load_drive_ratios(args.params) if args.params is not None else None
     rec = load_recording(args.log, args.dbc, args.map)
     lost = data_warnings(rec)
-    launches = detect_launches(rec)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # the same text goes into each KPI's warnings
-        table = [launch_kpis(rec, launch, warn=False) for launch in launches]
+    analysis = analyse_launches(rec, ratios)
+    launches, table, shifts = analysis.launches, analysis.kpis, analysis.shifts
     diag = diagnose(rec, launches)
     message = None
     if not launches:
@@ -91,13 +86,15 @@ def run(args: argparse.Namespace) -> int:
         written = []
     if args.json:
         d = diag.to_dict()
-        launches_json = [{**{k: _clean(v) for k, v in row.items()},
+        launches_json = [{**{k: _clean(v) for k, v in row.to_dict().items()},
                           "index": int(row["index"]) + 1} for row in table]
         for w in d["windows"]:
             if w["launch"] is not None:
                 w["launch"] += 1
         out = {"log": str(args.log),
                "launches": launches_json,
+               "shifts": [sh.to_dict() for sh in shifts],
+               "derived_signals": analysis.derived,
                "time_origin": min((sig.t[0] for sig in rec if len(sig)), default=0.0),
                "peaks": [_one_based({k: _clean(v) for k, v in p.items()})
                          for p in d["peaks"]],
@@ -118,18 +115,29 @@ def run(args: argparse.Namespace) -> int:
     if table:
         print(f"times in s from the first sample of the log (t = {origin:.3f} s)")
     for row in table:
-        row = {**row, "start": row["start"] - origin, "end": row["end"] - origin}
+        warnings = list(row.warnings)
+        row = {**row.to_dict(), "start": row["start"] - origin, "end": row["end"] - origin}
         print(f"\nlaunch {row['index'] + 1}  ({row['onset']} onset, "
-              f"{'lock-up' if row['lockup'] else 'NO lock-up'}; jerk from "
-              f"{row['jerk_source']}, clutch torque {row['clutch_torque_source']})")
-        for key, si in _TABLE:
-            value = row.get(key)
+              f"{'lock-up' if row['lockup'] else 'NO lock-up'} from {row['lockup_evidence']}; "
+              f"jerk from {row['jerk_source']}, clutch torque {row['clutch_torque_source']})")
+        if row["lockup_detail"]:
+            print(f"  lock-up: {row['lockup_detail']}")
+        for key in _TABLE:
+            si = kpi_unit(key)
             unit = display_unit(si)[0]
-            text = fmt_display(value, si, digits=3).removesuffix(f" {unit}")
+            text = fmt_display(row.get(key), si, digits=3).removesuffix(f" {unit}")
             print(f"  {key:<18} {text.replace('–', '—'):>10} {unit}")
-        if row["warnings"]:
-            for note in str(row["warnings"]).split("; "):
-                print(f"  ! {note}")
+        for note in warnings:
+            print(f"  ! {note}")
+    if shifts:
+        print("\nshifts (times in s from the first sample; duration: old ratio left → new "
+              "ratio reached):")
+    for sh in shifts:
+        duration = fmt_display(sh.duration, "s", digits=3).removesuffix(" s")
+        print(f"  {sh.time - origin:8.2f} s  {sh.from_gear} → {sh.to_gear}  {sh.kind:<9} "
+              f"duration {duration:>6} s")
+    for name, how in analysis.derived.items():
+        print(f"derived signal {name}: {how}")
     for win in diag.windows:
         tag = f"launch {win.launch + 1}" if win.launch is not None else "whole recording"
         print(f"\npeaks, {tag} ({win.t0 - origin:.2f}-{win.t1 - origin:.2f} s):")
