@@ -11,12 +11,13 @@ API (:class:`matplotlib.figure.Figure`), no pyplot state. Template:
 from __future__ import annotations
 
 import io
-import math
 from os import PathLike
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from dctval.core.numbers import format_number
 
 #: Overlays drawn per launch: (quantity, label [unit]).
 OVERLAYS = [("engine_speed", "clutch master speed [rad/s]"),
@@ -107,11 +108,7 @@ def spectrum_figure(overlay: dict[str, Any]) -> str | None:
 
 
 def _fmt(x: Any, digits: int = 4) -> str:
-    if x is None:
-        return "–"
-    if isinstance(x, (int, float)):
-        return "∞" if math.isinf(x) else ("–" if math.isnan(x) else f"{x:.{digits}g}")
-    return str(x)
+    return format_number(x, digits)
 
 
 def render_calibration_html(result: Any) -> str:

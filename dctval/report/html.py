@@ -15,6 +15,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from dctval.core.numbers import format_number
 from dctval.launch.results import kpi_label, kpi_unit
 from dctval.report.interactive import FIGURE_CAPTIONS
 from dctval.report.units import display_unit
@@ -184,11 +185,7 @@ def _environment():
 
 def fmt(x: Any) -> str:
     """A number for a table cell: 4 significant digits, ``–`` for missing/NaN."""
-    if x is None:
-        return "–"
-    if isinstance(x, float):
-        return "–" if math.isnan(x) else f"{x:.4g}"
-    return str(x)
+    return format_number(x)
 
 
 def fmt_criterion(c: Any) -> str:

@@ -3,9 +3,9 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
+from dctval.core.numbers import format_number
 from dctval.report.index import href
 from dctval.report.junit import FailedLog, log_label
 from dctval.validate.score import format_value
@@ -58,9 +58,7 @@ def _title(name: str, link: str | None) -> str:
 
 
 def _f(x: Any, digits: int = 3) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "–"
-    return f"{x:.{digits}g}"
+    return format_number(x, digits)
 
 
 def result_markdown(result: Any, link: str | None = None, level: int = 2,

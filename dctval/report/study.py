@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from dctval.core.numbers import format_number
 from dctval.spectral import amplitude_spectrum  # Hann: a tone of amplitude A reads A
 from dctval.validate.study_results import TABLE_KPIS, StudyResult
 
@@ -118,13 +119,7 @@ def _window(run: Any, sig: Any, window: str) -> tuple[float, float]:
 
 
 def _fmt(value: Any) -> str:
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, (int, float)):
-        if not math.isfinite(value):
-            return "–"
-        return f"{value:.4g}"
-    return "–" if value is None else str(value)
+    return format_number(value)
 
 
 def render_study_html(result: StudyResult) -> str:

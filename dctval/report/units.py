@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from dctval.core.numbers import format_number
+
 #: SI unit → (display unit, factor display/SI).
 DISPLAY: dict[str, tuple[str, float]] = {
     "rad/s": ("rpm", 60.0 / (2.0 * math.pi)),
@@ -81,8 +83,5 @@ def fmt_display(value: Any, si_unit: str, quantity: str | None = None,
     shown, unit = to_display(value, si_unit, quantity)
     if shown is None or (isinstance(shown, float) and not math.isfinite(shown)):
         return "–"
-    if isinstance(shown, float):
-        text = f"{shown:.{digits}g}"
-    else:
-        text = str(shown)
+    text = format_number(shown, digits)
     return text if unit in ("1", "") else f"{text} {unit}"

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from dctval.core.numbers import format_number
 from dctval.launch.results import kpi_unit
 from dctval.validate.align import AlignedLaunch
 from dctval.validate.iso18571 import ISO18571Result, iso18571
@@ -110,14 +111,8 @@ class LaunchScores:
 
 def format_value(x: float, unit: str, limit: float | None = None) -> str:
     """``x`` to 4 significant digits (more when that would print it equal to ``limit``)."""
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "n/a"
-    digits = 4
-    while limit is not None and x != limit and digits < 12 and (
-            f"{x:.{digits}g}" == f"{limit:.{digits}g}" or f"{x:.{digits}g}" == f"{limit:g}"):
-        digits += 1
-    text = f"{x:.{digits}g}"
-    return f"{text} {unit}" if unit and unit != "1" else text
+    text = format_number(x, 4, missing="n/a", limit=limit)
+    return f"{text} {unit}" if unit and unit != "1" and text != "n/a" else text
 
 
 def judge(launch: int, tol: Tolerance, measured: float, simulated: float, quantity_unit: str,
