@@ -113,14 +113,10 @@ def _fmt(x: Any, digits: int = 4) -> str:
 
 def render_calibration_html(result: Any) -> str:
     """The HTML text of ``result`` (a :class:`dctval.app.calibrate.CalibrationResult`)."""
-    import jinja2
-
     from dctval import __version__
+    from dctval.report.jinja import environment
 
-    env = jinja2.Environment(loader=jinja2.PackageLoader("dctval.report", "templates"),
-                             autoescape=jinja2.select_autoescape(["html", "j2"]),
-                             undefined=jinja2.StrictUndefined, trim_blocks=True,
-                             lstrip_blocks=True)
+    env = environment()
     names = result.names
     factors = result.factors()
     rows = [{"name": n, "factor": _fmt(f["factor"]), "std": _fmt(f["std_error"], 2),

@@ -174,13 +174,9 @@ def spectral_table(comparison: Any) -> list[dict[str, Any]]:
 
 
 def _environment():
-    import jinja2
+    from dctval.report.jinja import environment
 
-    return jinja2.Environment(
-        loader=jinja2.PackageLoader("dctval.report", "templates"),
-        autoescape=jinja2.select_autoescape(["html", "j2"]),
-        undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
-    )
+    return environment()
 
 
 def fmt(x: Any) -> str:

@@ -124,14 +124,10 @@ def _fmt(value: Any) -> str:
 
 def render_study_html(result: StudyResult) -> str:
     """The self-contained HTML report of a study."""
-    from jinja2 import Environment, FileSystemLoader, select_autoescape
-
     from dctval import __version__
-    from dctval.core.resources import template_dir
+    from dctval.report.jinja import environment
 
-    env = Environment(loader=FileSystemLoader(template_dir()),
-                      autoescape=select_autoescape(["html", "j2"]))
-    template = env.get_template("study.html.j2")
+    template = environment().get_template("study.html.j2")
     from dctval.report.units import display_unit, to_display
 
     rows = [{"name": run.name, "note": run.note,
