@@ -9,14 +9,18 @@ from __future__ import annotations
 import time
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from dctval.validate.results import CompareResult
+
 
 #: File names written by :func:`write_outputs` (plus the completion marker
 #: :data:`dctval.core.atomic.MARKER`, written last).
 OUTPUTS = ("report.html", "report.json", "junit.xml", "summary.md")
 
 
-def write_outputs(result: Any, out_dir: str | PathLike[str], *, figures: bool = True,
+def write_outputs(result: CompareResult, out_dir: str | PathLike[str], *, figures: bool = True,
                   force: bool = False, default: bool | None = None,
                   plotly_src: str | None = None, title: str | None = None
                   ) -> dict[str, Path]:

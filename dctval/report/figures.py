@@ -14,11 +14,15 @@ from __future__ import annotations
 import io
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from dctval.report.units import display_unit
+
+if TYPE_CHECKING:
+    from dctval.validate.results import LaunchComparison
+
 
 #: Pixel width of a static figure and its resolution [dots per inch].
 WIDTH_PX, DPI = 1200, 100
@@ -72,7 +76,7 @@ def to_svg(fig: Any) -> str:
     return text[text.index("<svg"):]
 
 
-def launch_overview(comparison: Any) -> Any:
+def launch_overview(comparison: LaunchComparison) -> Any:
     """Static overview of one launch: speeds [rpm], longitudinal and vertical jerk [m/s³],
     test vs model, on a shared time axis. ``None`` without aligned data."""
     aligned = comparison.aligned
@@ -104,7 +108,7 @@ def launch_overview(comparison: Any) -> Any:
     return fig
 
 
-def write_launch_png(comparison: Any, path: str | PathLike[str]) -> Path | None:
+def write_launch_png(comparison: LaunchComparison, path: str | PathLike[str]) -> Path | None:
     """Write :func:`launch_overview` as PNG (atomically); ``None`` when there is nothing to
     draw."""
     from dctval.report.encoding import write_bytes_atomic

@@ -13,13 +13,18 @@ from __future__ import annotations
 import math
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from dctval.core.numbers import format_number
 from dctval.launch.results import kpi_label, kpi_unit
 from dctval.report.interactive import FIGURE_CAPTIONS
 from dctval.report.units import display_unit
 from dctval.validate.score import KPI_CRITERIA, RATED, SPECTRAL_CRITERIA, format_value
+
+if TYPE_CHECKING:
+    from dctval.validate.results import CompareResult, LaunchComparison
+    from dctval.validate.score import Criterion
+
 
 #: KPI rows of the report: (KPI name, label, unit); labels and units from
 #: dctval.launch.results, the one definition of the KPIs.
@@ -50,7 +55,7 @@ _KPI_KEY = {kpi: key for key, (kpi, _) in KPI_CRITERIA.items()}
 _SPECTRAL_KEY = {feat: suffix for suffix, (feat, _) in SPECTRAL_CRITERIA.items()}
 
 
-def kpi_table(comparison: Any) -> list[dict[str, Any]]:
+def kpi_table(comparison: LaunchComparison) -> list[dict[str, Any]]:
     """Rows of the KPI table: label, unit, test, model, Δ (model − test) and the criterion.
 
     ``criterion`` is the :class:`~dctval.validate.score.Criterion` judging that KPI, or
@@ -79,7 +84,7 @@ def _number(x: Any) -> float:
     return float(x)
 
 
-def criterion_display(c: Any) -> dict[str, str]:
+def criterion_display(c: Criterion) -> dict[str, str]:
     """A criterion's value and limits as text in display units (``|Δ| = 1.2 kJ``)."""
     sign = "≥" if c.mode == "min" else "≤"
     if c.mode == "abs":
@@ -101,7 +106,7 @@ def criterion_anchor(launch_number: int, key: str) -> str:
     return f"launch{launch_number}-{key}"
 
 
-def failure_summary(result: Any) -> list[dict[str, Any]]:
+def failure_summary(result: CompareResult) -> list[dict[str, Any]]:
     """Every failed and warned criterion, failures first: launch (1-based), signal, value,
     limit, verdict, message and the anchor of its row; launches that errored too."""
     rows = []
@@ -136,7 +141,7 @@ def _signal_label(group: str, name: str) -> str:
     return name.replace("_", " ")
 
 
-def test_identity(result: Any) -> dict[str, Any]:
+def test_identity(result: CompareResult) -> dict[str, Any]:
     """The recording's date/time (UTC), its hash and the sidecar's ``[test]`` table."""
     import datetime as _dt
 
@@ -155,7 +160,7 @@ def _why_missing(measured: float, simulated: float) -> str:
     return " and ".join(sides) + " value not available" if sides else ""
 
 
-def spectral_table(comparison: Any) -> list[dict[str, Any]]:
+def spectral_table(comparison: LaunchComparison) -> list[dict[str, Any]]:
     """Rows of the spectral table per jerk (``jerk_x``, ``jerk_z``), as :func:`kpi_table`."""
     s = comparison.scores
     by_key = {c.key: c for c in s.criteria}
@@ -184,7 +189,7 @@ def fmt(x: Any) -> str:
     return format_number(x)
 
 
-def fmt_criterion(c: Any) -> str:
+def fmt_criterion(c: Criterion) -> str:
     """A criterion's value, with enough digits not to print a miss as its limit."""
     return format_value(c.value, "", c.pass_limit)
 
@@ -206,7 +211,7 @@ def _flatten(d: dict[str, Any], prefix: str = "") -> list[tuple[str, str]]:
     return rows
 
 
-def render_report(result: Any, figures: dict[int, dict[str, str]],
+def render_report(result: CompareResult, figures: dict[int, dict[str, str]],
                   plotly_src: str | None = None, title: str | None = None) -> str:
     """The report HTML of a ``CompareResult``.
 
@@ -236,7 +241,7 @@ def render_report(result: Any, figures: dict[int, dict[str, str]],
     )
 
 
-def write_html(result: Any, path: str | PathLike[str],
+def write_html(result: CompareResult, path: str | PathLike[str],
                figures: dict[int, dict[str, str]] | None = None,
                plotly_src: str | None = None, title: str | None = None) -> None:
     """Write the report HTML (atomically, :mod:`dctval.core.atomic`)."""

@@ -17,11 +17,15 @@ from __future__ import annotations
 import math
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from dctval.report.units import display_unit
+
+if TYPE_CHECKING:
+    from dctval.validate.results import LaunchComparison
+
 
 #: Colours of the two sides (test, model), the same in every figure.
 COLORS = {"measured": "#1f4e79", "simulated": "#c0504d"}
@@ -125,7 +129,8 @@ def _f32(a: np.ndarray) -> np.ndarray:
     return np.asarray(a, dtype=np.float32)
 
 
-def traces_figure(comparison: Any, lockups: dict[str, float | None] | None = None) -> Any:
+def traces_figure(comparison: LaunchComparison,
+                  lockups: dict[str, float | None] | None = None) -> Any:
     """One figure, one panel per quantity present, sharing the time axis [s since onset].
 
     Test solid, model in its colour; lock-up of each side and gear shifts of the test as
@@ -409,7 +414,7 @@ FIGURE_CAPTIONS = [
 ]
 
 
-def launch_figures(comparison: Any) -> dict[str, str]:
+def launch_figures(comparison: LaunchComparison) -> dict[str, str]:
     """Every interactive figure of one launch as HTML snippets, keyed as
     :data:`FIGURE_CAPTIONS` (missing ones left out)."""
     aligned = comparison.aligned
