@@ -19,10 +19,11 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-from dctval.model._cache import invalidate_stale_caches
+from dctval.model._cache import install as _install_cache
 
-# numba's cache does not see changes in called modules: drop stale kernels before any is loaded
-invalidate_stale_caches()
+# the kernels are cached in the user's cache, in a folder named after one digest of every model
+# source (numba's own cache does not see changes in called modules); before any kernel exists
+_install_cache()
 
 _EXPORTS = {
     "simulate": "dctval.model.simulate",

@@ -26,6 +26,8 @@ fixed inside a step so that the right-hand side is smooth within it:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -49,6 +51,7 @@ from dctval.model.layout import (
     M_LOCK_B,
     M_LOCK_C1,
     M_LOCK_C2,
+    MS_FAIL,
     MS_TLOCK,
     NAUX,
     NY,
@@ -194,7 +197,8 @@ def rk4_chunk(t: float, y: np.ndarray, h: float, n_out: int, n_sub: int, mode: n
 
     Stores the state and auxiliary signals at the start of each output interval in rows
     ``start`` … ``start + n_out − 1`` of ``out_t``/``out_y``/``out_aux``. ``y``, ``mode`` and
-    ``ms`` are advanced in place; returns the new time [s].
+    ``ms`` are advanced in place; returns the new time [s]. When the state stops being finite
+    the chunk returns at once with ``ms[MS_FAIL]`` set to the start of the failed step [s].
     """
     k1 = np.empty(NY)
     k2 = np.empty(NY)
@@ -246,6 +250,13 @@ def rk4_chunk(t: float, y: np.ndarray, h: float, n_out: int, n_sub: int, mode: n
                     break
             t = t_new
             lock_check(t, y, mode, ms, p, ar, work, aux_s)
+            # loud failure: a diverging run stops at once (a NaN or inf spreads into the sum)
+            total = 0.0
+            for i in range(NY):
+                total += y[i]
+            if not math.isfinite(total):
+                ms[MS_FAIL] = t - h
+                return t
     return t
 
 

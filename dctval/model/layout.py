@@ -61,7 +61,8 @@ M_DIR_B = 8         # + wheel index
 NMODE = 12
 # float mode state
 MS_TLOCK = 0        # time of the first clutch-1 lock-up [s] (1e9 before)
-NMS = 1
+MS_FAIL = 1         # start [s] of the step after which the state was not finite (−1: none)
+NMS = 2
 
 # auxiliary outputs of the right-hand side
 (A_TE, A_TEM, A_TC1, A_TC2, A_CAP1, A_CAP2, A_TB) = range(7)          # A_TB + wheel (4)

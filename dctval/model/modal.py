@@ -21,28 +21,11 @@ from dctval.model.layout import (
     M_LOCK_B,
     M_LOCK_C1,
     MS_TLOCK,
-    NAUX,
-    NQ,
-    NR,
-    NY,
     P_E_KI,
     P_E_KP,
     P_STATIC,
-    Q_NAMES,
-    ROT_NAMES,
-    Q,
-    U,
 )
-
-
-def _dof_masses(data) -> np.ndarray:
-    from dctval.model.layout import P_IB, P_MB, P_MP, P_MW_F, P_MW_R
-
-    p = data.p
-    planar = [p[P_MB], p[P_MB], p[P_IB], p[P_MP], p[P_MP], p[P_MP],
-              data.pt_inertia[0, 0], data.pt_inertia[1, 1], data.pt_inertia[2, 2]]
-    planar += [p[P_MW_F], p[P_MW_F], p[P_MW_R], p[P_MW_R]] * 2
-    return np.r_[data.inertia, planar]
+from dctval.model.linear import dominant_dof, jacobian
 
 
 def linearise(params=None, *, surface: str = "dry-asphalt", eps: float = 1e-6):
@@ -53,7 +36,7 @@ def linearise(params=None, *, surface: str = "dry-asphalt", eps: float = 1e-6):
     a, index, data
         The Jacobian (n × n), the state indices it covers, and the packed model data.
     """
-    from dctval.model.assembly import pack, rhs
+    from dctval.model.assembly import pack
     from dctval.model.params_toml import load_params
     from dctval.model.road import make_road
     from dctval.model.simulate import initial_mode, static_equilibrium
@@ -73,21 +56,7 @@ def linearise(params=None, *, surface: str = "dry-asphalt", eps: float = 1e-6):
         mode[M_LOCK_B + i] = 0
     ms[MS_TLOCK] = 0.0
     t = 100.0           # long after launch: brakes released, clutch 1 fully clamped
-    index = np.r_[np.arange(0, 2 * NR), np.arange(Q, Q + 2 * NQ), np.arange(U, U + 4)]
-    n = index.size
-    a = np.empty((n, n))
-    dy_p = np.empty(NY)
-    dy_m = np.empty(NY)
-    aux = np.empty(NAUX)
-    for k, j in enumerate(index):
-        h = eps * max(1.0, abs(y0[j]))
-        yp = y0.copy()
-        ym = y0.copy()
-        yp[j] += h
-        ym[j] -= h
-        rhs(t, yp, dy_p, aux, mode, ms, p, data.arrays)
-        rhs(t, ym, dy_m, aux, mode, ms, p, data.arrays)
-        a[:, k] = (dy_p[index] - dy_m[index]) / (2.0 * h)
+    a, index = jacobian(data, y0, mode, ms, p, t, eps=eps)
     return a, index, data
 
 
@@ -111,13 +80,6 @@ def modal_analysis(params=None, *, min_frequency: float = 0.3,
     """
     a, index, data = linearise(params)
     lam, vec = np.linalg.eig(a)
-    n_dof = NR + NQ
-    masses = _dof_masses(data)
-    names = list(ROT_NAMES) + list(Q_NAMES)
-    # positions of the DOFs inside the reduced vector: angles 0..NR-1, planar 2NR..2NR+NQ-1;
-    # velocity components hold the kinetic energy
-    vel_rows = np.r_[np.arange(NR, 2 * NR), np.arange(2 * NR + NQ, 2 * NR + 2 * NQ)]
-    assert vel_rows.size == n_dof
     modes = []
     for k in range(lam.size):
         w = abs(lam[k])
@@ -125,8 +87,7 @@ def modal_analysis(params=None, *, min_frequency: float = 0.3,
         if lam[k].imag <= 0.0 or not (min_frequency <= f <= max_frequency):
             continue
         zeta = -lam[k].real / w
-        energy = masses * np.abs(vec[vel_rows, k]) ** 2
-        modes.append((float(f), float(zeta), names[int(np.argmax(energy))]))
+        modes.append((float(f), float(zeta), dominant_dof(vec[:, k], data)))
     modes.sort()
     return modes
 

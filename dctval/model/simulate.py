@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dctval.core.errors import InputError
+from dctval.core.errors import DctvalError, InputError
 from dctval.core.recording import Recording, RecordingMetadata, Signal
 from dctval.model.assembly import ModelData, pack, rhs
 from dctval.model.control import ReplayInputs
@@ -69,6 +69,7 @@ from dctval.model.layout import (
     M_DIR_C1,
     M_DIR_C2,
     M_LOCK_B,
+    MS_FAIL,
     MS_TLOCK,
     NAUX,
     NMODE,
@@ -140,6 +141,7 @@ def initial_mode(data: ModelData) -> tuple[np.ndarray, np.ndarray]:
     mode[M_DIR_C2] = 1
     ms = np.zeros(NMS)
     ms[MS_TLOCK] = 1e9
+    ms[MS_FAIL] = -1.0
     return mode, ms
 
 
@@ -209,14 +211,29 @@ class _Run:
     first_chunk_time: float | None
 
 
+def _step_source(params: VehicleParams, step: float | None) -> tuple[str | None, str]:
+    """Where the step came from, for an error: (file, position)."""
+    if step is not None:
+        return None, "step"
+    return (params.source[-1] if params.source else None), "key numerics.step"
+
+
 def _integrate(params: VehicleParams, sc, *, duration: float, inputs: ReplayInputs | None,
-               rate: float, step: float | None, road, progress: bool | None) -> _Run:
+               rate: float, step: float | None, road, progress: bool | None,
+               check_stability: bool = True) -> _Run:
     """Check the run's settings, set it up from static equilibrium and integrate it.
 
     The one integration path of :func:`simulate` and :func:`simulate_states`: the RK4 runs in
     chunks of ``CHUNK`` seconds so a progress bar can follow it on a terminal.
+
+    Fails loudly: a step beyond RK4's stability limit on the model's stiffest mode
+    (:mod:`dctval.model.stability`) is refused before the run (:class:`InputError`); a state
+    that stops being finite during the run ends it with a :class:`DctvalError` naming the
+    simulated time, the step and that mode. ``check_stability=False`` skips the first check
+    (tests of the second).
     """
     from dctval.core.progress import Progress
+    from dctval.model.stability import stability_limit
 
     if not (duration > 0 and np.isfinite(duration)):
         raise InputError(None, f"duration must be positive, got {duration}")
@@ -234,6 +251,11 @@ def _integrate(params: VehicleParams, sc, *, duration: float, inputs: ReplayInpu
     mode, ms = initial_mode(data)
     w0 = inputs.engine_speed0 if (inputs is not None and inputs.engine_speed0) else None
     y = static_equilibrium(data, road, w0 if w0 else data.p[P_E_IDLE], mode, ms)
+    limit = stability_limit(data, y, mode, ms)
+    if check_stability and h > limit.step_limit:
+        path, position = _step_source(params, step)
+        raise InputError(path, f"integrator step {h:g} s is beyond RK4's stability limit: "
+                         f"{limit.describe()}", position)
     n_out = int(round(duration * rate))
     out_t = np.empty(n_out + 1)
     out_y = np.empty((n_out + 1, NY))
@@ -249,6 +271,10 @@ def _integrate(params: VehicleParams, sc, *, duration: float, inputs: ReplayInpu
             c0 = time.perf_counter()
             t = rk4_chunk(t, y, h, k, n_sub, mode, ms, data.p, data.arrays, out_t, out_y,
                           out_aux, done)
+            if ms[MS_FAIL] >= 0.0:
+                raise DctvalError(
+                    f"simulation diverged at t = {ms[MS_FAIL]:.4f} s (state not finite after "
+                    f"the RK4 step from there, step {h:g} s); {limit.describe()}")
             if compile_time is None:
                 compile_time = time.perf_counter() - c0
             done += k
