@@ -212,6 +212,13 @@ def grade_from_balance(rec: Recording, launch: Any, params: Any, *, rate: float 
         return None
     t_last = min(float(rec.quantity(q).t[-1]) for q in ("engine_torque", "vehicle_speed"))
     t0, t1 = launch.end + 0.3, t_last - 0.3
+    if rec.has_quantity("gear"):
+        # stop 1 s before the first upshift: its torque phase precedes the logged gear change,
+        # and the 1 Hz low-pass below smears it
+        gear = rec.quantity("gear")
+        later = np.flatnonzero((gear.t > t0) & (np.round(gear.values) > 1))
+        if later.size:
+            t1 = min(t1, float(gear.t[later[0]]) - 1.0)
     if t1 - t0 < 1.0:
         return None
     pad = 1.0

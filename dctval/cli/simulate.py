@@ -79,9 +79,19 @@ def run(args: argparse.Namespace) -> int:
           f"grade {100 * sc['grade']:g} %, seed {sc['seed']})")
     print(f"params:   {', '.join(extra['params_source'])}")
     lock_text = f"clutch 1 locked at {lock:.3f} s" if lock is not None else "clutch 1 not locked"
+    work = rec["slip_work"].values[-1] + rec["clutch2_slip_work"].values[-1]
     print(f"launch:   pedal at {extra['launch_delay']:.2f} s, {lock_text}, "
-          f"slip work {rec['slip_work'].values[-1] / 1e3:.2f} kJ, "
+          f"slip work {work / 1e3:.2f} kJ (both clutches), "
           f"{3.6 * v_end:.1f} km/h at {args.duration:g} s")
+    shifts = extra.get("shift_events") or []
+    if shifts:
+        def _t(x):
+            return "—" if x is None else f"{x:.3f} s"
+        text = "; ".join(f"{e['from']}→{e['to']} torque phase {_t(e['torque_phase_start'])}, "
+                         f"inertia phase end {_t(e['inertia_phase_end'])}" for e in shifts)
+        print(f"shifts:   {text}")
+    else:
+        print("shifts:   none (gear 1 throughout)")
     print(f"run:      {len(rec['engine_speed'])} samples at {args.rate:g} Hz, "
           f"{extra['wall_time']:.2f} s wall")
     if args.output is not None:

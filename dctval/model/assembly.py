@@ -51,6 +51,7 @@ from dctval.model.layout import (
     A_CAP1,
     A_CAP2,
     A_FN1,
+    A_FN2,
     A_FREE,
     A_GRADE,
     A_LOAD,
@@ -62,15 +63,18 @@ from dctval.model.layout import (
     A_ROAD,
     A_SLIP,
     A_SUSP,
+    A_SYNC1,
     A_TB,
     A_TC1,
     A_TC1CMD,
     A_TC2,
+    A_TC2CMD,
     A_TE,
     A_TEM,
     A_THS,
     A_TOTHER,
     A_TRAC,
+    A_VREF,
     A_WTARGET,
     AR_ENGMAP,
     AR_HARM,
@@ -84,6 +88,14 @@ from dctval.model.layout import (
     AR_ROAD,
     C1,
     C2,
+    D0,
+    D_OFF1,
+    D_OFF2,
+    D_SEL1,
+    D_SEL2,
+    D_SYNC1,
+    D_SYNC2,
+    D_VREF,
     DF,
     E_AERO,
     E_BRAKE,
@@ -95,6 +107,7 @@ from dctval.model.layout import (
     E_MESH_PARAM,
     E_REACTION,
     E_ROLLING,
+    E_SYNC,
     E_TYRE_X,
     E_TYRE_Z,
     F1,
@@ -110,12 +123,14 @@ from dctval.model.layout import (
     MESH_C,
     MESH_GAMMA,
     MESH_K,
+    MESH_ROW_OF_GEAR,
     MESH_RP,
     MESH_RW,
     MESH_Z,
     MS_TLOCK,
     N_INTERNAL,
     NR,
+    NY,
     O1,
     O2,
     OM,
@@ -129,6 +144,7 @@ from dctval.model.layout import (
     P_CGX,
     P_CGY,
     P_CGZ,
+    P_CL_FMAX,
     P_CL_MUK,
     P_CL_MUS,
     P_CL_REFF,
@@ -221,6 +237,7 @@ from dctval.model.mounts import mount_forces
 from dctval.model.packing import MESH_PAIRS, ModelData, pack
 from dctval.model.resistance import rolling_resistance_force
 from dctval.model.road import road_height
+from dctval.model.shift import shift_controls, synchro_torque
 from dctval.model.tire import (
     radial_spring_tire,
 )
@@ -283,9 +300,10 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     om = y[OM:OM + NR]
     torque = np.zeros(NR)
     p_damp = 0.0
+    e_sync = 0.0
 
     # --- controls -------------------------------------------------------------------------
-    pedal, t_em, tc1_cmd, fn1, bcap, pi_rate, w_target = launch_controls(
+    pedal, t_em, tc1_cmd, _, bcap, pi_rate, w_target = launch_controls(
         t, om[F1], y[PI_STATE], ms[MS_TLOCK], p, engmap, ar[AR_REPLAY])
 
     # traction control cuts the requested torque when the driven wheels spin (not when the
@@ -295,6 +313,12 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
         t_em = traction_control(t_em, 0.5 * (om[W0] + om[W0 + 1]) * p[P_R],
                                 0.5 * (om[W0 + 2] + om[W0 + 3]) * p[P_R], t_drag,
                                 p[P_ASR_SLIP], p[P_ASR_GAIN])
+
+    # --- shift strategy: clutch commands and the engine torque intervention ----------------
+    tc1_cmd, tc2_cmd, t_em = shift_controls(t, y, t_em, tc1_cmd, p, mesh)
+    denom = p[P_CL_MUK] * p[P_CL_REFF] * p[P_CL_Z]
+    fn1 = min(tc1_cmd / denom, p[P_CL_FMAX])
+    fn2 = min(tc2_cmd / denom, p[P_CL_FMAX])
 
     # --- engine (eq. 1) -------------------------------------------------------------------
     if p[P_STATIC] > 0.5:
@@ -324,24 +348,49 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     torque[G2] += ts2
 
     # --- gear meshes (eqs. 3–5) -----------------------------------------------------------
+    # speed gears: the gear each shaft's synchroniser has engaged (none while synchronising,
+    # when the synchroniser's cone friction acts instead), with the offset that made the
+    # mesh deflection zero at engagement; final drives: fixed rows
     p_param = 0.0
     mesh1_force = 0.0
     for j in range(4):
+        off = 0.0
+        row = j
         if j == 0:
             ip, iw = G1, O1
+            sel = int(y[D_SEL1])
+            off = y[D_OFF1]
         elif j == 1:
             ip, iw = G2, O2
+            sel = int(y[D_SEL2])
+            off = y[D_OFF2]
         elif j == 2:
             ip, iw = O1, DF
+            sel = -1
         else:
             ip, iw = O2, DF
-        rp = mesh[j, MESH_RP]
-        rw = mesh[j, MESH_RW]
-        k, dk = mesh_stiffness(th[ip], mesh[j, MESH_Z], mesh[j, MESH_GAMMA], mesh[j, MESH_K],
-                               coef[j])
-        delta = rp * th[ip] - rw * th[iw]
+            sel = -1
+        if sel == 0:
+            shaft = j + 1
+            t_syn = synchro_torque(shaft, y, p, mesh)
+            sync_gear = int(y[D_SYNC1]) if shaft == 1 else int(y[D_SYNC2])
+            ratio = mesh[MESH_ROW_OF_GEAR[sync_gear], MESH_RW] / mesh[
+                MESH_ROW_OF_GEAR[sync_gear], MESH_RP]
+            torque[ip] -= t_syn
+            torque[iw] += t_syn * ratio
+            e_sync += t_syn * (om[ip] - ratio * om[iw])
+            aux[A_SYNC1 + j] = t_syn
+            continue
+        if j < 2:
+            row = MESH_ROW_OF_GEAR[sel]
+            aux[A_SYNC1 + j] = 0.0
+        rp = mesh[row, MESH_RP]
+        rw = mesh[row, MESH_RW]
+        k, dk = mesh_stiffness(th[ip], mesh[row, MESH_Z], mesh[row, MESH_GAMMA],
+                               mesh[row, MESH_K], coef[row])
+        delta = rp * th[ip] - rw * th[iw] - off
         delta_d = rp * om[ip] - rw * om[iw]
-        c = mesh[j, MESH_C]
+        c = mesh[row, MESH_C]
         force = k * delta + c * delta_d
         torque[ip] -= rp * force
         torque[iw] += rw * force
@@ -364,8 +413,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     zc = p[P_CL_Z]
     cap1 = clutch_capacity(fn1, muk, reff, zc)
     cap1s = clutch_capacity(fn1, p[P_CL_MUS], reff, zc)
-    cap2 = 0.0
-    cap2s = 0.0
+    cap2 = clutch_capacity(fn2, muk, reff, zc)
+    cap2s = clutch_capacity(fn2, p[P_CL_MUS], reff, zc)
     lock1 = mode[M_LOCK_C1] == 1
     lock2 = mode[M_LOCK_C2] == 1
     tc1 = 0.0 if lock1 else cap1 * mode[M_DIR_C1]
@@ -565,6 +614,9 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     dy[E_MESH_PARAM] = p_param
     dy[E_FREE_FORCE] = p_free
     dy[E_REACTION] = p_react
+    dy[E_SYNC] = e_sync
+    for k in range(D0, NY):
+        dy[k] = 0.0
 
     # --- auxiliary outputs ----------------------------------------------------------------
     aux[A_TE] = te
@@ -588,3 +640,6 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     aux[A_TC1CMD] = tc1_cmd
     aux[A_FREE] = f_free
     aux[A_FN1] = fn1
+    aux[A_FN2] = fn2
+    aux[A_TC2CMD] = tc2_cmd
+    aux[A_VREF] = y[D_VREF]

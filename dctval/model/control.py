@@ -17,7 +17,8 @@ Default launch strategy (:func:`launch_controls`), times from the pedal onset t�
   to the actuator's maximum over ``clutch_clamp_time``. While slipping the command is also
   limited by the engine's speed rise (``clutch_kiss_torque`` at idle, the launch torque at
   ``launch_speed``), the anti-stall rule of DCT launch calibrations;
-* **clutch 2** (2nd pre-selected): open;
+* **clutch 2** (2nd pre-selected): open during the launch; the shifts through it are
+  :mod:`dctval.model.shift`'s;
 * **traction control** (ASR, :func:`traction_control`): when the driven (front) wheels spin
   faster than the rear wheels by more than ``traction_slip`` (+ :data:`ASR_MARGIN`), the engine
   torque is cut in proportion (``traction_gain``), as an ESP does on low adhesion.
@@ -229,6 +230,10 @@ class ReplayInputs:
         ``driver.brake_torque`` the service brakes apply (1 held, 0 released), or ``None`` to
         release the brake from the pedal onset (:func:`brake_application` builds it from a
         logged brake signal).
+    gear
+        Engaged gear [1] at ``t`` as the TCU logs it, or ``None`` for the shift schedule
+        (:mod:`dctval.model.shift` starts each shift its nominal duration before the logged
+        gear changes).
     """
 
     t: np.ndarray
@@ -238,6 +243,7 @@ class ReplayInputs:
     engine_speed0: float | None = None
     clutch1_pressure: np.ndarray | None = None
     brake: np.ndarray | None = None
+    gear: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=np.float64)
@@ -245,7 +251,7 @@ class ReplayInputs:
             raise InputError(None, "replay times must be an increasing 1-D array of ≥ 2 samples")
         object.__setattr__(self, "t", t)
         for name in ("accelerator_pedal", "engine_torque", "clutch1_torque", "clutch1_pressure",
-                     "brake"):
+                     "brake", "gear"):
             v = getattr(self, name)
             if v is not None:
                 v = np.asarray(v, dtype=np.float64)
@@ -258,6 +264,9 @@ class ReplayInputs:
         if self.brake is not None and (self.brake.min() < 0.0 or self.brake.max() > 1.0):
             raise InputError(None, "replay brake application must lie within 0…1, got "
                              f"{self.brake.min():g}…{self.brake.max():g}")
+        if self.gear is not None and (self.gear.min() < 0.5 or self.gear.max() > 9.5):
+            raise InputError(None, "replay gear must hold forward gears 1…9, got "
+                             f"{self.gear.min():g}…{self.gear.max():g}")
 
     def pedal_onset(self, threshold: float = 0.05) -> float:
         """First time [s] the pedal exceeds ``threshold`` [1]; 0 without a pedal."""
@@ -410,7 +419,9 @@ def replay_inputs_from_recording(rec, t_start: float, t_end: float, *,
     capacity, so a locked clutch stays locked while the capacity exceeds the torque it must
     carry) or else ``clutch1_pressure``, ``brake`` (rebuilt by :func:`brake_application`, the
     switch's release ramp lasting ``brake_release`` [s], e.g. ``params.driver.brake_release``)
-    and ``engine_speed`` at ``t_start``, when the recording has them. Times are shifted so
+    ``gear`` (held from sample to sample, not interpolated; samples below 1 — neutral or an
+    invalid value — take the next valid gear) and ``engine_speed`` at ``t_start``, when the
+    recording has them. Times are shifted so
     ``t_start`` ↦ 0 and resampled at 1 kHz (linear interpolation between the logged samples).
     """
     if not t_end > t_start:
@@ -437,9 +448,18 @@ def replay_inputs_from_recording(rec, t_start: float, t_end: float, *,
         sig = rec.quantity("brake")
         brake = brake_application(sig.t, sig.values, t_abs, brake_release=brake_release,
                                   pedal_onset=onset)
+    gear = None
+    if rec.has_quantity("gear"):
+        sig = rec.quantity("gear")
+        g = np.round(sig.values.astype(np.float64))
+        valid = np.isfinite(g) & (g >= 1) & (g <= 9)
+        if valid.any():
+            tg, g = sig.t[valid], g[valid]
+            k = np.clip(np.searchsorted(tg, t_abs, side="right") - 1, 0, g.size - 1)
+            gear = g[k]
     w0 = None
     if rec.has_quantity("engine_speed"):
         sig = rec.quantity("engine_speed")
         w0 = float(np.interp(t_start, sig.t, sig.values.astype(np.float64)))
     return ReplayInputs(t_abs - t_start, values["accelerator_pedal"], values["engine_torque"],
-                        values["clutch1_torque"], w0, values["clutch1_pressure"], brake)
+                        values["clutch1_torque"], w0, values["clutch1_pressure"], brake, gear)

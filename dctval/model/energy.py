@@ -3,11 +3,12 @@
 The integrator carries the work of every non-conservative element as extra states
 (:mod:`dctval.model.layout` ``E_*``): engine work ∫T_e ω dt, clutch slip work, damper losses
 (DMF, meshes, half shafts, mounts, suspension), the tyres' radial-spring contact and
-longitudinal slip, rolling resistance, aerodynamic drag and brake slip. Three terms are inputs
-besides the engine: the work of the time-varying mesh stiffness (½ k̇ δ², parametric
-excitation), of the free reciprocating force on the powertrain, and of the driveline's reaction
-torque on the moving housing (the driveline angles are relative to the housing, so its pitching
-does work that the internal inertias do not see).
+longitudinal slip, rolling resistance, aerodynamic drag, brake slip and the synchronisers'
+friction (with the kinetic energy of the residual speed their dogs remove on engagement).
+Three terms are inputs besides the engine: the work of the time-varying mesh stiffness
+(½ k̇ δ², parametric excitation), of the free reciprocating force on the powertrain, and of
+the driveline's reaction torque on the moving housing (the driveline angles are relative to
+the housing, so its pitching does work that the internal inertias do not see).
 
 Kinetic and potential energies are computed here independently from the states — from masses,
 inertias and the spring laws — so a closing balance checks that every force in the right-hand
@@ -28,6 +29,10 @@ from dctval.model.layout import (
     AR_MPOS,
     C1,
     C2,
+    D_OFF1,
+    D_OFF2,
+    D_SEL1,
+    D_SEL2,
     DF,
     E_AERO,
     E_BRAKE,
@@ -39,6 +44,7 @@ from dctval.model.layout import (
     E_MESH_PARAM,
     E_REACTION,
     E_ROLLING,
+    E_SYNC,
     E_TYRE_X,
     E_TYRE_Z,
     F1,
@@ -47,10 +53,13 @@ from dctval.model.layout import (
     G2,
     MESH_GAMMA,
     MESH_K,
+    MESH_ROW_OF_GEAR,
     MESH_RP,
     MESH_RW,
     MESH_Z,
     NR,
+    O1,
+    O2,
     OM,
     P_A,
     P_CGX,
@@ -97,7 +106,8 @@ from dctval.model.layout import (
 )
 from dctval.model.mounts import mount_forces
 
-DISSIPATED = (E_CLUTCH1, E_CLUTCH2, E_DAMPERS, E_TYRE_Z, E_TYRE_X, E_ROLLING, E_AERO, E_BRAKE)
+DISSIPATED = (E_CLUTCH1, E_CLUTCH2, E_DAMPERS, E_TYRE_Z, E_TYRE_X, E_ROLLING, E_AERO, E_BRAKE,
+              E_SYNC)
 INPUTS = (E_ENGINE, E_MESH_PARAM, E_FREE_FORCE, E_REACTION)
 
 
@@ -131,14 +141,23 @@ def potential_energy(y: np.ndarray, data) -> np.ndarray:
                                      p[P_DMF_PHI2]) for x in phi])
     mesh = data.arrays[AR_MESH]
     coef = data.arrays[AR_MESHCOEF]
-    from dctval.model.assembly import MESH_PAIRS
-
-    for j, (ip, iw) in enumerate(MESH_PAIRS):
-        base = mesh[j, MESH_Z] * th[:, ip] + mesh[j, MESH_GAMMA]
-        order = np.arange(1, coef.shape[1] + 1)
-        k = mesh[j, MESH_K] + (coef[j] * np.cos(np.outer(base, order))).sum(axis=1)
-        delta = mesh[j, MESH_RP] * th[:, ip] - mesh[j, MESH_RW] * th[:, iw]
-        e += 0.5 * k * delta**2
+    order = np.arange(1, coef.shape[1] + 1)
+    # mesh slots: the speed gear engaged on each input shaft (none while synchronising, with
+    # the offset of its engagement), then the two final drives
+    slots = ((G1, O1, y[:, D_SEL1], y[:, D_OFF1]), (G2, O2, y[:, D_SEL2], y[:, D_OFF2]),
+             (O1, DF, None, None), (O2, DF, None, None))
+    for j, (ip, iw, sel, off) in enumerate(slots):
+        if sel is None:
+            rows = np.full(len(y), j)
+            off = np.zeros(len(y))
+        else:
+            rows = np.array(MESH_ROW_OF_GEAR)[np.clip(sel.astype(int), 0, 3)]
+        engaged = np.ones(len(y), dtype=bool) if j >= 2 else sel > 0.5
+        m = mesh[rows]
+        base = m[:, MESH_Z] * th[:, ip] + m[:, MESH_GAMMA]
+        k = m[:, MESH_K] + (coef[rows] * np.cos(base[:, None] * order)).sum(axis=1)
+        delta = m[:, MESH_RP] * th[:, ip] - m[:, MESH_RW] * th[:, iw] - off
+        e += np.where(engaged, 0.5 * k * delta**2, 0.0)
     for i in range(2):
         e += 0.5 * p[P_HS_K] * (th[:, DF] - th[:, W0 + i]) ** 2
     e += 0.5 * p[P_KS1] * (th[:, C1] - th[:, G1]) ** 2

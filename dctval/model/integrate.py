@@ -62,6 +62,7 @@ from dctval.model.layout import (
     P_I_W,
     W0,
 )
+from dctval.model.shift import shift_update
 
 
 @njit(cache=True)
@@ -250,6 +251,7 @@ def rk4_chunk(t: float, y: np.ndarray, h: float, n_out: int, n_sub: int, mode: n
                     break
             t = t_new
             lock_check(t, y, mode, ms, p, ar, work, aux_s)
+            shift_update(t, y, mode, ms, p, ar, aux)
             # loud failure: a diverging run stops at once (a NaN or inf spreads into the sum)
             total = 0.0
             for i in range(NY):

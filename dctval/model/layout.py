@@ -47,11 +47,32 @@ U = V + NQ          # tyre deflections (4)
 PI_STATE = U + 4    # engine speed controller integral [rad]
 E0 = PI_STATE + 1   # energy integrals
 (E_ENGINE, E_CLUTCH1, E_CLUTCH2, E_DAMPERS, E_TYRE_Z, E_TYRE_X, E_ROLLING, E_AERO, E_BRAKE,
- E_MESH_PARAM, E_FREE_FORCE, E_REACTION) = range(E0, E0 + 12)
-NY = E0 + 12
+ E_MESH_PARAM, E_FREE_FORCE, E_REACTION, E_SYNC) = range(E0, E0 + 13)
 ENERGY_NAMES = ("engine", "clutch1_slip", "clutch2_slip", "dampers", "tyre_vertical",
                 "tyre_longitudinal", "rolling", "aero", "brake", "mesh_parametric",
-                "free_force", "housing_reaction")
+                "free_force", "housing_reaction", "synchroniser")
+# discrete shift states (dctval.model.shift): zero derivative, changed between steps only, so
+# they are stored with every output row
+D0 = E0 + 13
+(D_GEAR,       # engaged gear (its clutch carries the torque) [1]
+ D_TARGET,     # target gear of the shift under way (0: none) [1]
+ D_PHASE,      # shift phase (dctval.model.shift PH_*) [1]
+ D_TPHASE,     # start of the current phase [s]
+ D_SEL1,       # gear selected on input shaft 1 (odd gears; 0: synchronising) [1]
+ D_SEL2,       # gear selected on input shaft 2 (even gears; 0: synchronising) [1]
+ D_SYNC1,      # gear the synchroniser of shaft 1 is bringing in (0: none) [1]
+ D_SYNC2,      # the same on shaft 2 [1]
+ D_OFF1,       # mesh deflection offset of the gear engaged on shaft 1 [m]
+ D_OFF2,       # the same on shaft 2 [m]
+ D_WSTART,     # engine speed at the start of the inertia phase [rad/s]
+ D_TON,        # on-coming clutch torque at the end of its slipping phase [N·m]
+ D_TEND,       # end of the last shift [s] (−1e9 before)
+ D_NSHIFT,     # number of shifts completed [1]
+ D_AENG,       # the TCU's engine-speed gradient estimate (20 ms low-pass) [rad/s²]
+ D_WPREV,      # engine speed at the previous step [rad/s]
+ D_TPREV,      # time of the previous step [s]
+ D_VREF) = range(D0, D0 + 18)     # the TCU's vehicle speed: output speed, 50 ms low-pass [m/s]
+NY = D0 + 18
 
 # mode flags (int array): lock states and slip directions
 M_LOCK_C1, M_LOCK_C2 = 0, 1
@@ -62,7 +83,11 @@ NMODE = 12
 # float mode state
 MS_TLOCK = 0        # time of the first clutch-1 lock-up [s] (1e9 before)
 MS_FAIL = 1         # start [s] of the step after which the state was not finite (−1: none)
-NMS = 2
+MS_NEV = 2          # number of shift events recorded
+MS_EV = 3           # + 3k: shift k's (from gear · 10 + to gear, torque-phase start [s],
+#                     inertia-phase end [s])
+MAX_SHIFTS = 16
+NMS = MS_EV + 3 * MAX_SHIFTS
 
 # auxiliary outputs of the right-hand side
 (A_TE, A_TEM, A_TC1, A_TC2, A_CAP1, A_CAP2, A_TB) = range(7)          # A_TB + wheel (4)
@@ -82,7 +107,11 @@ A_FREE = 42         # free reciprocating force [N]
 A_TOTHER = 43       # + wheel: torque on the wheel other than the brake [N·m]
 A_GRADE = 47        # macro grade under the front axle [1]
 A_FN1 = 48          # clutch-1 clamp force [N]
-NAUX = 49
+A_TC2CMD = 49       # clutch-2 torque command [N·m]
+A_FN2 = 50          # clutch-2 clamp force [N]
+A_SYNC1 = 51        # + shaft: synchroniser torque on input shafts 1/2 [N·m]
+A_VREF = 53         # vehicle speed the shift schedule uses [m/s]
+NAUX = 54
 
 # parameter vector P
 (P_I_F1, P_I_F2, P_I_C1, P_I_C2, P_I_O1, P_I_O2, P_I_DF, P_I_W,
@@ -103,11 +132,17 @@ NAUX = 49
  P_G, P_ROAD_X0, P_ROAD_DX,
  P_REPLAY, P_RP_PEDAL, P_RP_TE, P_RP_TC1, P_STATIC,
  P_I_G1, P_I_G2, P_KS1, P_KS2, P_CS1, P_CS2,
- P_ASR_SLIP, P_ASR_GAIN) = range(104)
-NP = 104
+ P_ASR_SLIP, P_ASR_GAIN,
+ P_SH_MAX, P_SH_TTP, P_SH_TIP, P_SH_TCL, P_SH_RES, P_SH_CUT, P_SH_KP, P_SH_MINT, P_SH_SYNC,
+ P_SH_STOL, P_RP_GEAR) = range(115)
+NP = 115
 
 # the tuple of 2-D arrays handed to the right-hand side
-AR_ENGMAP, AR_HARM, AR_MESH, AR_MESHCOEF, AR_MPOS, AR_MK, AR_MC, AR_PTINV, AR_ROAD, AR_REPLAY = (
-    range(10))
-# columns of AR_MESH rows (meshes: 0 first, 1 second, 2 final 1, 3 final 2)
+(AR_ENGMAP, AR_HARM, AR_MESH, AR_MESHCOEF, AR_MPOS, AR_MK, AR_MC, AR_PTINV, AR_ROAD, AR_REPLAY,
+ AR_SCHED, AR_GEAR) = range(12)
+# AR_SCHED rows: schedule pedal [1], upshift 1→2, 2→3, downshift 2→1, 3→2 [m/s];
+# AR_GEAR rows: replayed gear's times [s] and gears [1] (one row of (0, 1) when not replayed)
+# rows of AR_MESH: 0 first, 1 second, 2 final 1, 3 final 2, 4 third (MESH_ROW_OF_GEAR)
+MESH_ROW_OF_GEAR = (0, 0, 1, 4)   # index: gear 1 … 3 (entry 0 unused)
+# columns of AR_MESH rows
 MESH_RP, MESH_RW, MESH_Z, MESH_GAMMA, MESH_K, MESH_C = range(6)

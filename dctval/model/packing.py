@@ -104,9 +104,20 @@ from dctval.model.layout import (
     P_REPLAY,
     P_ROAD_DX,
     P_ROAD_X0,
+    P_RP_GEAR,
     P_RP_PEDAL,
     P_RP_TC1,
     P_RP_TE,
+    P_SH_CUT,
+    P_SH_KP,
+    P_SH_MAX,
+    P_SH_MINT,
+    P_SH_RES,
+    P_SH_STOL,
+    P_SH_SYNC,
+    P_SH_TCL,
+    P_SH_TIP,
+    P_SH_TTP,
     P_SIGMA,
     P_STATIC,
     P_SX,
@@ -133,7 +144,8 @@ from dctval.model.tire import (
     static_deflection,
 )
 
-MESH_PAIRS = ((G1, O1), (G2, O2), (O1, DF), (O2, DF))
+#: (pinion, wheel) inertias of the mesh rows: 1st, 2nd, final drive 1, final drive 2, 3rd
+MESH_PAIRS = ((G1, O1), (G2, O2), (O1, DF), (O2, DF), (G1, O1))
 
 
 class ModelData:
@@ -250,6 +262,14 @@ def pack(params, surface, road, replay=None, *, static: bool = False) -> ModelDa
     p[P_TCLAMP], p[P_TBLEND] = dr.clutch_clamp_time, dr.torque_blend_time
     p[P_TBRAKE], p[P_TBREL] = dr.brake_torque, dr.brake_release
     p[P_ASR_SLIP], p[P_ASR_GAIN] = dr.traction_slip, dr.traction_gain
+    sh = params.shift
+    p[P_SH_MAX], p[P_SH_TTP], p[P_SH_TIP] = (sh.max_gear, sh.torque_phase_time,
+                                             sh.inertia_phase_time)
+    p[P_SH_TCL], p[P_SH_RES], p[P_SH_CUT] = sh.clamp_time, sh.torque_reserve, sh.torque_cut
+    p[P_SH_KP], p[P_SH_MINT] = sh.speed_gain, sh.min_interval
+    p[P_SH_SYNC], p[P_SH_STOL] = sh.synchro_torque, sh.synchro_tolerance
+    sched = np.vstack([sh.schedule_pedal, *sh.upshift_speed, *sh.downshift_speed])
+    gear_arr = np.array([[0.0], [1.0]])
     positions = np.asarray(mo.positions, dtype=np.float64)
     preload = mount_preloads(positions, mo.mass * grav)
     p[P_MF0], p[P_MF1], p[P_MF2] = preload
@@ -262,14 +282,17 @@ def pack(params, surface, road, replay=None, *, static: bool = False) -> ModelDa
         p[P_RP_TC1] = float(replay.clutch_torque(cl) is not None)
         p[P_T0] = replay.pedal_onset()
         replay_arr = replay.as_array(cl)
+        if replay.gear is not None:
+            p[P_RP_GEAR] = 1.0
+            gear_arr = np.vstack([replay.t, replay.gear])
     else:
         replay_arr = np.zeros((4, 2))
         replay_arr[0] = (0.0, 1.0)
     # meshes
-    meshes = (g.first, g.second, g.final1, g.final2)
+    meshes = (g.first, g.second, g.final1, g.final2, g.third)
     n_h = max(m.harmonics for m in meshes)
-    mesh = np.zeros((4, 6))
-    coef = np.zeros((4, n_h))
+    mesh = np.zeros((len(meshes), 6))
+    coef = np.zeros((len(meshes), n_h))
     for j, (m, (ip, iw)) in enumerate(zip(meshes, MESH_PAIRS)):
         k_mean, a_l = mesh_stiffness_coefficients(m.single_tooth_stiffness, m.contact_ratio,
                                                   m.harmonics)
@@ -291,6 +314,8 @@ def pack(params, surface, road, replay=None, *, static: bool = False) -> ModelDa
         _c(np.linalg.inv(pt_i)),
         _c([road.z, road.grade]),
         _c(replay_arr),
+        _c(sched),
+        _c(gear_arr),
     )
     reference = np.array([[0.0, zw_f], [0.0, zw_f], [-L, zw_r], [-L, zw_r]])
     return ModelData(p, arrays, inertia, reference, pt_i)

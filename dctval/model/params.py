@@ -228,6 +228,9 @@ class GearParams:
     ----------
     first, second
         The engaged 1st and pre-selected 2nd gear meshes (input shaft → output shaft).
+    third
+        3rd gear on input shaft 1 → output shaft 1 (selected by the synchroniser when the
+        shift strategy pre-selects it, :mod:`dctval.model.shift`).
     final1, final2
         Final-drive meshes of output shafts 1 and 2 onto the differential ring gear.
     input_inertia
@@ -240,6 +243,7 @@ class GearParams:
 
     first: MeshParams
     second: MeshParams
+    third: MeshParams
     final1: MeshParams
     final2: MeshParams
     input_inertia: tuple[float, ...]
@@ -467,6 +471,61 @@ class DriverParams:
 
 
 @dataclass(frozen=True)
+class ShiftParams:
+    """The TCU's shift strategy (:mod:`dctval.model.shift`): schedule, phases, synchronisers.
+
+    Attributes
+    ----------
+    max_gear
+        Highest gear the schedule uses (1: a first-gear-only launch, the paper's runs; 2 or 3).
+    schedule_pedal
+        Pedal positions [1] of the schedule's columns (increasing).
+    upshift_speed
+        Rows 1→2, 2→3: vehicle speed [m/s] above which the TCU upshifts, over pedal.
+    downshift_speed
+        Rows 2→1, 3→2: vehicle speed [m/s] below which it downshifts (kickdown at high pedal).
+    torque_phase_time
+        Duration of the torque phase [s]: the off-going clutch's capacity ramps down while the
+        on-coming's ramps up.
+    inertia_phase_time
+        Target duration of the inertia phase [s]: the on-coming clutch slips the engine to the
+        new gear's speed.
+    clamp_time
+        Ramp of the on-coming clutch to full clamp (and of the engine torque back) [s].
+    torque_reserve
+        Off-going clutch capacity over the engine torque during the torque phase [1] (> 1:
+        the off-going clutch stays locked until it hands over: no flare).
+    torque_cut
+        Engine torque intervention during an upshift's inertia phase: fraction of the demand
+        taken away [1].
+    speed_gain
+        Gain of the clutch torque on the engine-speed error in the inertia phase [N·m·s/rad].
+    min_interval
+        Least time between the end of one shift and the start of the next [s].
+    synchro_torque
+        Friction torque of a synchroniser cone pre-selecting a gear on the idle shaft [N·m].
+    synchro_tolerance
+        Slip speed under which the synchroniser's dog engages [rad/s].
+    """
+
+    max_gear: int
+    schedule_pedal: tuple[float, ...]
+    upshift_speed: tuple[tuple[float, ...], ...]
+    downshift_speed: tuple[tuple[float, ...], ...]
+    torque_phase_time: float
+    inertia_phase_time: float
+    clamp_time: float
+    torque_reserve: float
+    torque_cut: float
+    speed_gain: float
+    min_interval: float
+    synchro_torque: float
+    synchro_tolerance: float
+
+    _signed: ClassVar[tuple[str, ...]] = ()
+
+
+@dataclass(frozen=True)
 class NumericsParams:
     """Integration settings.
 
@@ -503,6 +562,7 @@ class VehicleParams:
     suspension: SuspensionParams
     tyre: TyreParams
     driver: DriverParams
+    shift: ShiftParams
     numerics: NumericsParams
     source: tuple[str, ...] = ()
     sha256: str = ""

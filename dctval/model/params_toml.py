@@ -27,6 +27,7 @@ from dctval.model.params import (
     MeshParams,
     MountParams,
     NumericsParams,
+    ShiftParams,
     SuspensionParams,
     TyreParams,
     VehicleParams,
@@ -43,9 +44,10 @@ _TABLES: dict[str, type] = {
     "suspension": SuspensionParams,
     "tyre": TyreParams,
     "driver": DriverParams,
+    "shift": ShiftParams,
     "numerics": NumericsParams,
 }
-_MESHES = ("first", "second", "final1", "final2")
+_MESHES = ("first", "second", "third", "final1", "final2")
 
 
 def _convert(value: Any, default: Any, key: str, path: str | None, signed: bool) -> Any:
@@ -141,6 +143,23 @@ def _check(obj: Any, prefix: str, path: str | None) -> None:
     if isinstance(obj, MeshParams) and not 1.0 < obj.contact_ratio < 2.0:
         raise InputError(path, f"contact_ratio must lie in (1, 2), got {obj.contact_ratio}",
                          f"key {prefix}contact_ratio")
+    if isinstance(obj, ShiftParams):
+        n = len(obj.schedule_pedal)
+        if not 1 <= obj.max_gear <= 3:
+            raise InputError(path, f"max_gear must be 1, 2 or 3, got {obj.max_gear}",
+                             f"key {prefix}max_gear")
+        if n < 1 or any(b <= a for a, b in zip(obj.schedule_pedal, obj.schedule_pedal[1:])):
+            raise InputError(path, "schedule_pedal must increase", f"key {prefix}schedule_pedal")
+        for key in ("upshift_speed", "downshift_speed"):
+            rows = getattr(obj, key)
+            if len(rows) != 2 or any(len(r) != n for r in rows):
+                raise InputError(path, f"{key} needs 2 rows (gears 1/2 and 2/3) of "
+                                 f"{n} speeds, one per schedule_pedal", f"key {prefix}{key}")
+        for k in range(2):
+            if any(d >= u for d, u in zip(obj.downshift_speed[k], obj.upshift_speed[k])):
+                raise InputError(path, "each downshift speed must lie below the upshift "
+                                 "speed of the same gear pair (hysteresis)",
+                                 f"key {prefix}downshift_speed")
     if isinstance(obj, BodyParams) and not 0.0 < obj.cg_to_front < obj.wheelbase:
         raise InputError(path, "cg_to_front must lie within the wheelbase",
                          f"key {prefix}cg_to_front")

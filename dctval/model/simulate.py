@@ -43,6 +43,7 @@ from dctval.model.layout import (
     A_AZ,
     A_BCAP,
     A_FN1,
+    A_FN2,
     A_FREE,
     A_LOAD,
     A_MOUNT_FX,
@@ -52,9 +53,11 @@ from dctval.model.layout import (
     A_ROAD,
     A_SLIP,
     A_SUSP,
+    A_SYNC1,
     A_TC1,
     A_TC1CMD,
     A_TC2,
+    A_TC2CMD,
     A_TE,
     A_TEM,
     A_THS,
@@ -62,7 +65,13 @@ from dctval.model.layout import (
     AR_REPLAY,
     C1,
     C2,
+    D_GEAR,
+    D_PHASE,
+    D_SEL1,
+    D_SEL2,
+    D_TARGET,
     E_CLUTCH1,
+    E_CLUTCH2,
     F1,
     F2,
     M_DIR_B,
@@ -100,6 +109,7 @@ from dctval.model.layout import (
 )
 from dctval.model.params import VehicleParams
 from dctval.model.params_toml import load_params
+from dctval.model.shift import initial_shift_states, shift_events
 
 #: Simulated seconds per chunk between progress updates.
 CHUNK = 0.25
@@ -161,6 +171,7 @@ def static_equilibrium(data: ModelData, road, engine_speed: float,
     p_static = data.p.copy()
     p_static[P_STATIC] = 1.0
     y = np.zeros(NY)
+    initial_shift_states(y)
     y[OM + F1] = engine_speed
     y[OM + F2] = engine_speed
     ref = data.reference
@@ -209,6 +220,7 @@ class _Run:
     lockup_time: float | None
     wall_time: float
     first_chunk_time: float | None
+    shifts: list
 
 
 def _step_source(params: VehicleParams, step: float | None) -> tuple[str | None, str]:
@@ -286,7 +298,7 @@ def _integrate(params: VehicleParams, sc, *, duration: float, inputs: ReplayInpu
     out_aux[n_out] = aux_last
     t_lock = float(ms[MS_TLOCK])
     return _Run(out_t, out_y, out_aux, data, h, t_lock if t_lock < 1e8 else None,
-                time.perf_counter() - t0_wall, compile_time)
+                time.perf_counter() - t0_wall, compile_time, shift_events(ms))
 
 
 def simulate(scenario="flat", params: VehicleParams | None = None, *, duration: float = 5.0,
@@ -339,6 +351,7 @@ def simulate(scenario="flat", params: VehicleParams | None = None, *, duration: 
         "duration": duration,
         "launch_delay": float(run.data.p[P_T0]),
         "lockup_time": run.lockup_time,
+        "shift_events": run.shifts,
         "mode": "replay" if inputs is not None else "default launch strategy",
         "wall_time": run.wall_time,
         "first_chunk_time": run.first_chunk_time,
@@ -370,9 +383,9 @@ def build_recording(t: np.ndarray, y: np.ndarray, aux: np.ndarray, data: ModelDa
         # what the TCU reports: the commanded torque capacity (= the transmitted torque while
         # slipping, above it when locked); clutch 2 is open
         "clutch1_torque": (aux[:, A_TC1CMD], "N·m"),
-        "clutch2_torque": (np.zeros_like(t), "N·m"),
+        "clutch2_torque": (aux[:, A_TC2CMD], "N·m"),
         "clutch1_pressure": (params.clutch.pressure(aux[:, A_FN1]), "Pa"),
-        "clutch2_pressure": (np.zeros_like(t), "Pa"),
+        "clutch2_pressure": (params.clutch.pressure(aux[:, A_FN2]), "Pa"),
         "accel_x": (ax, "m/s²"),
         "accel_z": (az, "m/s²"),
         "vehicle_speed": (y[:, V + XB], "m/s"),
@@ -382,7 +395,7 @@ def build_recording(t: np.ndarray, y: np.ndarray, aux: np.ndarray, data: ModelDa
         "wheel_speed_rr": (om[:, W0 + 3] * r_rear, "m/s"),
         "accelerator_pedal": (aux[:, A_PEDAL], "1"),
         "brake": (aux[:, A_BCAP] / brake_max if brake_max > 0 else aux[:, A_BCAP] * 0, "1"),
-        "gear": (np.ones_like(t), "1"),
+        "gear": (y[:, D_GEAR], "1"),
         # model-only signals
         "crank_speed": (om[:, F1], "rad/s"),
         # instantaneous crank torque: mean × (1 + firing harmonics) + reciprocating inertia
@@ -396,6 +409,15 @@ def build_recording(t: np.ndarray, y: np.ndarray, aux: np.ndarray, data: ModelDa
         "slip_speed": (slip, "rad/s"),
         "slip_power": (tc1 * slip, "W"),
         "slip_work": (y[:, E_CLUTCH1], "J"),
+        "clutch2_slip_speed": (om[:, F2] - om[:, C2], "rad/s"),
+        "clutch2_slip_power": (aux[:, A_TC2] * (om[:, F2] - om[:, C2]), "W"),
+        "clutch2_slip_work": (y[:, E_CLUTCH2], "J"),
+        "shift_phase": (y[:, D_PHASE], "1"),
+        "target_gear": (y[:, D_TARGET], "1"),
+        "shaft1_gear": (y[:, D_SEL1], "1"),
+        "shaft2_gear": (y[:, D_SEL2], "1"),
+        "synchroniser_torque_1": (aux[:, A_SYNC1], "N·m"),
+        "synchroniser_torque_2": (aux[:, A_SYNC1 + 1], "N·m"),
         "mount_force_x": (aux[:, A_MOUNT_FX], "N"),
         "mount_force_z": (aux[:, A_MOUNT_FZ], "N"),
         "suspension_force_f": (aux[:, A_SUSP] + aux[:, A_SUSP + 1], "N"),

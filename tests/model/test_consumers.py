@@ -89,9 +89,28 @@ def test_launch_kpis_do_not_see_the_gravity_offset():
 
 def test_ramp_ahead_of_the_car_found_by_the_resistance_balance():
     """Standstill on the flat reads no grade; the balance after lock-up finds the 8 % ramp."""
-    from dctval.app.scenario_infer import infer_scenario
+    from dataclasses import replace
 
-    rec = simulate("slope-8", duration=5.0)
+    from dctval.app.scenario_infer import infer_scenario
+    from dctval.model.params_toml import load_params
+
+    # first gear only: the balance reads first-gear driving (a shift would end its window)
+    p = load_params()
+    rec = simulate("slope-8", replace(p, shift=replace(p.shift, max_gear=1)), duration=5.0)
     inferred = infer_scenario(rec, detect_launches(rec))
     assert inferred.grade == pytest.approx(0.08, abs=0.01)
     assert any("driving-resistance balance" in n for n in inferred.notes)
+
+
+def test_resistance_balance_stops_before_the_first_upshift():
+    """With the 1→2 shift 1.4 s after lock-up, less than 1 s of first gear is left before the
+    shift's torque phase: the balance declines (it read 5.5 % for the 8 % slope when its window
+    ran through the shift)."""
+    from dctval.app.scenario_infer import grade_from_balance
+    from dctval.model.params_toml import load_params
+
+    rec = simulate("slope-8", duration=6.0)
+    events = rec.metadata.extra["shift_events"]
+    assert events and events[0]["to"] == 2
+    assert events[0]["inertia_phase_end"] - rec.metadata.extra["lockup_time"] < 2.0
+    assert grade_from_balance(rec, detect_launches(rec)[0], load_params()) is None

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -57,7 +59,8 @@ def test_static_start_and_launch_sequence(flat):
     work = np.concatenate([[0], np.cumsum(0.5 * (sp[1:] + sp[:-1]) * np.diff(t))])
     assert work[-1] == pytest.approx(flat["slip_work"].values[-1], rel=0.01)
     # clutch 2 (2nd pre-selected, open) turns with the car at the 2nd/1st ratio
-    ratio = (48 / 23 * 72 / 21) / (49 / 14 * 72 / 15)
+    g = load_params().gears
+    ratio = (g.second.ratio * g.final2.ratio) / (g.first.ratio * g.final1.ratio)
     c1 = flat["clutch1_speed"].values[after]
     c2 = flat["clutch2_speed"].values[after]
     assert np.median(c2 / c1) == pytest.approx(ratio, rel=0.01)
@@ -141,14 +144,20 @@ def test_replay_holds_lockup_and_reproduces_the_launch():
     assert rep.metadata.extra["lockup_time"] is not None
     # once locked it stays locked: the logged capacity exceeds the torque it carries
     t = rep["engine_speed"].t
-    after = t > rep.metadata.extra["lockup_time"] + 0.01
+    # (until the replayed 1→2 shift opens clutch 1)
+    shift = rep.metadata.extra["shift_events"][0]["torque_phase_start"]
+    after = (t > rep.metadata.extra["lockup_time"] + 0.01) & (t < shift)
+    assert after.sum() > 300
     slip = rep["engine_speed"].values[after] - rep["clutch1_speed"].values[after]
     assert np.abs(slip).max() < 1e-6
     k_run = launch_kpis(run, detect_launches(run)[0], warn=False)
     k_rep = launch_kpis(rep, detect_launches(rep)[0], warn=False)
     assert k_rep["starting_time"] == pytest.approx(k_run["starting_time"], rel=0.02)
-    for name in ("engine_speed", "clutch1_speed"):
-        r = iso18571(run[name].values, rep[name].values, 1e-3)
+    # the launch (up to the shift: after it the open clutch-1 disc is synchronised to 3rd, a
+    # free-wheeling part whose timing is not the launch's) and the engine through the shift
+    n = int(shift * 1000.0)
+    for name, end in (("engine_speed", None), ("clutch1_speed", n)):
+        r = iso18571(run[name].values[:end], rep[name].values[:end], 1e-3)
         assert r.overall > 0.9, (name, r)
 
 
@@ -184,6 +193,7 @@ def test_after_lockup_the_engine_delivers_the_drivers_demand():
     from dctval.model.engine import mean_torque
 
     p = load_params()
+    p = replace(p, shift=replace(p.shift, max_gear=1))      # first gear only
     rec = simulate("flat", p, duration=3.5)
     t = rec["accel_x"].t
     lock = rec.metadata.extra["lockup_time"]
@@ -276,7 +286,12 @@ def test_replayed_brake_holds_the_car_and_its_release_is_followed(flat):
     # wheels: the held brakes (4 × 1.2 kN·m) keep the car standing
     short = replay_inputs_from_recording(flat, 0.0, 1.2)
     held = simulate("flat", duration=1.2, inputs=replace(short, brake=np.ones_like(short.t)))
-    assert np.abs(held["vehicle_speed"].values).max() < 0.01
+    # the braked wheels do not turn; the body only rocks on the tyres and suspension (wind-up
+    # of the driveline: ~1 cm/s, 0.26 mm)
+    for name in ("wheel_speed_fl", "wheel_speed_fr", "wheel_speed_rl", "wheel_speed_rr"):
+        assert np.abs(held[name].values).max() < 1e-9
+    assert np.abs(held["vehicle_position"].values).max() < 5e-4
+    assert np.abs(held["vehicle_speed"].values).max() < 0.02
     assert np.abs(flat["vehicle_speed"].values[:1201]).max() > 0.3
     # replaying the brake reproduces the run's breakaway to the millisecond
     rep = simulate("flat", duration=2.5, inputs=inputs)
