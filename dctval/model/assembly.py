@@ -39,9 +39,9 @@ import numpy as np
 from numba import njit
 
 from dctval.model.body import corner_forces, sensor_acceleration
-from dctval.model.clutch import clutch_capacity
+from dctval.model.clutch import clutch_capacity, friction_coefficient
 from dctval.model.control import launch_controls, traction_control
-from dctval.model.dmf import dmf_spring_torque
+from dctval.model.dmf import dmf_hysteresis_torque, dmf_spring_torque
 from dctval.model.engine import harmonic_factor, mean_torque, reciprocating_torque_force
 from dctval.model.gears import mesh_stiffness
 from dctval.model.layout import (
@@ -145,9 +145,11 @@ from dctval.model.layout import (
     P_CGY,
     P_CGZ,
     P_CL_FMAX,
+    P_CL_GAMMA,
     P_CL_MUK,
     P_CL_MUS,
     P_CL_REFF,
+    P_CL_SREF,
     P_CL_Z,
     P_CR,
     P_CS1,
@@ -162,6 +164,8 @@ from dctval.model.layout import (
     P_DMF_K3,
     P_DMF_PHI1,
     P_DMF_PHI2,
+    P_DMF_TH,
+    P_DMF_WH,
     P_E_FPX,
     P_E_FPY,
     P_E_FPZ,
@@ -177,6 +181,7 @@ from dctval.model.layout import (
     P_G,
     P_HS_C,
     P_HS_K,
+    P_HS_LASH,
     P_HUBZ_F,
     P_HUBZ_R,
     P_I_C1,
@@ -203,6 +208,8 @@ from dctval.model.layout import (
     P_MF1,
     P_MF2,
     P_MP,
+    P_MS_GAP,
+    P_MS_K,
     P_MW_F,
     P_MW_R,
     P_NT,
@@ -241,7 +248,7 @@ from dctval.model.shift import shift_controls, synchro_torque
 from dctval.model.tire import (
     radial_spring_tire,
 )
-from dctval.model.wheel import deflection_rate, longitudinal_force
+from dctval.model.wheel import backlash_twist, deflection_rate, longitudinal_force
 
 __all__ = ["MESH_PAIRS", "ModelData", "pack", "rhs"]
 
@@ -333,9 +340,10 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
 
     # --- dual-mass flywheel (eq. 2) -------------------------------------------------------
     phi_d = om[F1] - om[F2]
+    t_hyst = dmf_hysteresis_torque(phi_d, p[P_DMF_TH], p[P_DMF_WH])
     t_dmf = (dmf_spring_torque(th[F1] - th[F2], p[P_DMF_K1], p[P_DMF_K2], p[P_DMF_K3],
-                               p[P_DMF_PHI1], p[P_DMF_PHI2]) + p[P_DMF_C] * phi_d)
-    p_damp += p[P_DMF_C] * phi_d * phi_d
+                               p[P_DMF_PHI1], p[P_DMF_PHI2]) + p[P_DMF_C] * phi_d + t_hyst)
+    p_damp += p[P_DMF_C] * phi_d * phi_d + t_hyst * phi_d
     torque[F1] += te - t_dmf
 
     # --- input shafts (k4, k5): clutch disc → pinion -------------------------------------
@@ -400,9 +408,15 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
             mesh1_force = force
 
     # --- half shafts ----------------------------------------------------------------------
-    t_hs0 = p[P_HS_K] * (th[DF] - th[W0]) + p[P_HS_C] * (om[DF] - om[W0])
-    t_hs1 = p[P_HS_K] * (th[DF] - th[W0 + 1]) + p[P_HS_C] * (om[DF] - om[W0 + 1])
-    p_damp += p[P_HS_C] * ((om[DF] - om[W0]) ** 2 + (om[DF] - om[W0 + 1]) ** 2)
+    # (with the driveline's lash: spring and damper act only in contact)
+    lash = p[P_HS_LASH]
+    tw0 = backlash_twist(th[DF] - th[W0], lash)
+    tw1 = backlash_twist(th[DF] - th[W0 + 1], lash)
+    c0 = p[P_HS_C] if tw0 != 0.0 or lash <= 0.0 else 0.0
+    c1 = p[P_HS_C] if tw1 != 0.0 or lash <= 0.0 else 0.0
+    t_hs0 = p[P_HS_K] * tw0 + c0 * (om[DF] - om[W0])
+    t_hs1 = p[P_HS_K] * tw1 + c1 * (om[DF] - om[W0 + 1])
+    p_damp += c0 * (om[DF] - om[W0]) ** 2 + c1 * (om[DF] - om[W0 + 1]) ** 2
     torque[DF] -= t_hs0 + t_hs1
     torque[W0] += t_hs0
     torque[W0 + 1] += t_hs1
@@ -411,9 +425,12 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     muk = p[P_CL_MUK]
     reff = p[P_CL_REFF]
     zc = p[P_CL_Z]
-    cap1 = clutch_capacity(fn1, muk, reff, zc)
+    # kinetic friction over slip speed (the commanded torque holds at the reference slip)
+    mu1 = friction_coefficient(om[F2] - om[C1], muk, p[P_CL_GAMMA], p[P_CL_SREF])
+    mu2 = friction_coefficient(om[F2] - om[C2], muk, p[P_CL_GAMMA], p[P_CL_SREF])
+    cap1 = clutch_capacity(fn1, mu1, reff, zc)
     cap1s = clutch_capacity(fn1, p[P_CL_MUS], reff, zc)
-    cap2 = clutch_capacity(fn2, muk, reff, zc)
+    cap2 = clutch_capacity(fn2, mu2, reff, zc)
     cap2s = clutch_capacity(fn2, p[P_CL_MUS], reff, zc)
     lock1 = mode[M_LOCK_C1] == 1
     lock2 = mode[M_LOCK_C2] == 1
@@ -554,7 +571,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     preload[2] = p[P_MF2]
     gen = np.empty(6)
     fxm, fzm, mym, pdm, _ = mount_forces(q_pt, v_pt, xb, zb, pb, vxb, vzb, wb, cg,
-                                         ar[AR_MPOS], ar[AR_MK], ar[AR_MC], preload, gen)
+                                         ar[AR_MPOS], ar[AR_MK], ar[AR_MC], preload, gen,
+                                         p[P_MS_GAP], p[P_MS_K])
     p_damp += pdm
     mp = p[P_MP]
     gen[2] -= mp * grav

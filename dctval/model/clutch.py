@@ -17,6 +17,12 @@ integrator (:mod:`dctval.model.integrate`) switches the state after each step:
   that torque.
 
 No tanh smoothing: the locked state has no stiffness at all, so it adds no fast mode.
+
+The kinetic friction coefficient depends on the slip speed Δω (:func:`friction_coefficient`):
+μ(Δω) = μ_k [1 + γ (|Δω|/Δω_ref − 1)], limited to 0.5…1.5 μ_k. A falling μ (γ < 0) is a
+negative damping of the slipping driveline, the root of clutch judder (Centea, Rahnejat &
+Menday, "The influence of the interface coefficient of friction on the torsional dynamics of
+a clutch", Proc. IMechE D 213 (1999) 245–258); organic dry facings are made with γ ≥ 0.
 """
 
 from __future__ import annotations
@@ -28,6 +34,17 @@ from numba import njit
 def clutch_capacity(normal_force: float, mu: float, r_eff: float, surfaces: float) -> float:
     """Torque capacity μ F_n R_eff z [N·m] for clamp force ``normal_force`` [N] (≥ 0)."""
     return mu * max(normal_force, 0.0) * r_eff * surfaces
+
+
+@njit(cache=True)
+def friction_coefficient(slip: float, mu_k: float, gradient: float, reference: float) -> float:
+    """Kinetic friction coefficient [1] at slip speed ``slip`` [rad/s] (numba kernel).
+
+    ``mu_k`` holds at ``reference`` [rad/s]; ``gradient`` γ [1] is the relative change per
+    ``reference`` of slip; the result stays within 0.5…1.5 ``mu_k``.
+    """
+    mu = mu_k * (1.0 + gradient * (abs(slip) / reference - 1.0))
+    return min(max(mu, 0.5 * mu_k), 1.5 * mu_k)
 
 
 @njit(cache=True)

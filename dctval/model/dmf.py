@@ -9,9 +9,17 @@
 with the spring torque K₂(φ) [N·m] odd in φ and piecewise linear (Fig. 1b): stiffness k₁ up to
 |φ| = φ₁, k₂ up to φ₂, then the end stop k_stop. In the coupled model the primary mass carries the
 crank train and the secondary mass the dual-clutch housing (the clutch master).
+
+Hysteresis: the arc springs rub in their guides, so the measured torque–twist curve is a loop,
+not a line. :func:`dmf_hysteresis_torque` adds that friction, T_h tanh(φ̇/ω_h), opposing the
+twist rate: over a twist cycle of amplitude A it dissipates 4 T_h A (a Coulomb loop of height
+2 T_h) — Schaper, Sawodny, Mahl & Blessing, "Modelling and torque estimation of an automotive
+dual mass flywheel", American Control Conference 2009.
 """
 
 from __future__ import annotations
+
+import math
 
 from numba import njit
 
@@ -31,6 +39,18 @@ def dmf_spring_torque(phi: float, k1: float, k2: float, k3: float, phi1: float,
     else:
         t = k1 * phi1 + k2 * (phi2 - phi1) + k3 * (a - phi2)
     return t if phi >= 0.0 else -t
+
+
+@njit(cache=True)
+def dmf_hysteresis_torque(rate: float, torque: float, speed: float) -> float:
+    """Arc-spring friction torque [N·m] at twist rate ``rate`` [rad/s] (numba kernel).
+
+    ``torque`` T_h [N·m] (half the loop's height), ``speed`` ω_h [rad/s] the reversal width:
+    T_h tanh(φ̇/ω_h), odd in the rate, so it always dissipates.
+    """
+    if torque <= 0.0:
+        return 0.0
+    return torque * math.tanh(rate / speed)
 
 
 @njit(cache=True)

@@ -74,6 +74,7 @@ from dctval.model.layout import (
     P_F0_R,
     P_G,
     P_HS_K,
+    P_HS_LASH,
     P_HUBZ_F,
     P_HUBZ_R,
     P_IB,
@@ -89,6 +90,8 @@ from dctval.model.layout import (
     P_MF1,
     P_MF2,
     P_MP,
+    P_MS_GAP,
+    P_MS_K,
     P_MW_F,
     P_MW_R,
     PB,
@@ -105,6 +108,7 @@ from dctval.model.layout import (
     V,
 )
 from dctval.model.mounts import mount_forces
+from dctval.model.wheel import backlash_twist
 
 DISSIPATED = (E_CLUTCH1, E_CLUTCH2, E_DAMPERS, E_TYRE_Z, E_TYRE_X, E_ROLLING, E_AERO, E_BRAKE,
               E_SYNC)
@@ -159,7 +163,8 @@ def potential_energy(y: np.ndarray, data) -> np.ndarray:
         delta = m[:, MESH_RP] * th[:, ip] - m[:, MESH_RW] * th[:, iw] - off
         e += np.where(engaged, 0.5 * k * delta**2, 0.0)
     for i in range(2):
-        e += 0.5 * p[P_HS_K] * (th[:, DF] - th[:, W0 + i]) ** 2
+        twist = np.array([backlash_twist(x, p[P_HS_LASH]) for x in th[:, DF] - th[:, W0 + i]])
+        e += 0.5 * p[P_HS_K] * twist**2
     e += 0.5 * p[P_KS1] * (th[:, C1] - th[:, G1]) ** 2
     e += 0.5 * p[P_KS2] * (th[:, C2] - th[:, G2]) ** 2
     # suspension and mounts: the same kernels as the right-hand side
@@ -184,7 +189,8 @@ def potential_energy(y: np.ndarray, data) -> np.ndarray:
                                   kx, 0.0)[5]
         e[n] += mount_forces(np.ascontiguousarray(qn[PX:PX + 6]),
                              np.ascontiguousarray(vn[PX:PX + 6]), qn[XB], qn[ZB], qn[PB],
-                             vn[XB], vn[ZB], vn[PB], cg, pos, km, cm, preload, gen)[4]
+                             vn[XB], vn[ZB], vn[PB], cg, pos, km, cm, preload, gen,
+                             p[P_MS_GAP], p[P_MS_K])[4]
     return e
 
 

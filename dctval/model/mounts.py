@@ -52,10 +52,28 @@ def inertia_tensor(ixx: float, iyy: float, izz: float, ixy: float, iyz: float,
 
 
 @njit(cache=True)
+def end_stop_force(deflection: float, gap: float, stiffness: float) -> tuple[float, float]:
+    """Progressive end stop: restoring force [N] and energy [J] at ``deflection`` [m].
+
+    k_e (|Δ| − gap)³ sign Δ beyond ``gap`` [m], 0 inside (``stiffness`` k_e [N/m³]); the energy
+    is k_e (|Δ| − gap)⁴ / 4. The cubic law is the snubber's hardening (force grows with the
+    cube of the penetration, stiffness with its square) — the progressive end stops of
+    engine mounts in Yu, Peelamedu, Naganathan & Dukkipati, "Automotive vehicle engine
+    mounting systems: a survey", J. Dyn. Sys. Meas. Control 123 (2001) 186–194.
+    """
+    over = abs(deflection) - gap
+    if over <= 0.0:
+        return 0.0, 0.0
+    f = stiffness * over * over * over
+    return (f if deflection > 0.0 else -f), 0.25 * stiffness * over**4
+
+
+@njit(cache=True)
 def mount_forces(q: np.ndarray, qd: np.ndarray, xb: float, zb: float, pb: float, vxb: float,
                  vzb: float, wb: float, cg: np.ndarray, positions: np.ndarray,
                  stiffness: np.ndarray, damping: np.ndarray, preload: np.ndarray,
-                 gen: np.ndarray) -> tuple[float, float, float, float, float]:
+                 gen: np.ndarray, stop_gap: float = 1.0, stop_stiffness: float = 0.0
+                 ) -> tuple[float, float, float, float, float]:
     """Mount forces on the powertrain and the body (numba kernel).
 
     Pitch rotations are exact (the powertrain and the body pitch with the road by up to the
@@ -77,6 +95,10 @@ def mount_forces(q: np.ndarray, qd: np.ndarray, xb: float, zb: float, pb: float,
         axes fixed in the body.
     preload
         Static preload of each mount along the body's z axis [N] (3).
+    stop_gap, stop_stiffness
+        Progressive end stop of every mount axis: beyond |Δ| = ``stop_gap`` [m] a force
+        k_e (|Δ| − gap)³ [N] (``stop_stiffness`` k_e [N/m³]) adds to the linear spring, with the
+        energy k_e (|Δ| − gap)⁴ / 4 (:func:`end_stop_force`).
     gen
         Output: generalised force on the powertrain (Fx, Fy, Fz [N], Mx, My, Mz [N·m]) (6),
         overwritten.
@@ -129,6 +151,14 @@ def mount_forces(q: np.ndarray, qd: np.ndarray, xb: float, zb: float, pb: float,
         fbx = -stiffness[i, 0] * bx - damping[i, 0] * vbx
         fby = -stiffness[i, 1] * by - damping[i, 1] * vby
         fbz = preload[i] - stiffness[i, 2] * bz - damping[i, 2] * vbz
+        if stop_stiffness > 0.0:
+            sx_f, sx_e = end_stop_force(bx, stop_gap, stop_stiffness)
+            sy_f, sy_e = end_stop_force(by, stop_gap, stop_stiffness)
+            sz_f, sz_e = end_stop_force(bz, stop_gap, stop_stiffness)
+            fbx -= sx_f
+            fby -= sy_f
+            fbz -= sz_f
+            energy += sx_e + sy_e + sz_e
         pdiss += damping[i, 0] * vbx * vbx + damping[i, 1] * vby * vby + damping[i, 2] * vbz * vbz
         energy += (0.5 * (stiffness[i, 0] * bx * bx + stiffness[i, 1] * by * by
                           + stiffness[i, 2] * bz * bz) - preload[i] * bz)

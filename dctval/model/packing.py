@@ -31,9 +31,11 @@ from dctval.model.layout import (
     P_CGY,
     P_CGZ,
     P_CL_FMAX,
+    P_CL_GAMMA,
     P_CL_MUK,
     P_CL_MUS,
     P_CL_REFF,
+    P_CL_SREF,
     P_CL_Z,
     P_CR,
     P_CS1,
@@ -48,6 +50,8 @@ from dctval.model.layout import (
     P_DMF_K3,
     P_DMF_PHI1,
     P_DMF_PHI2,
+    P_DMF_TH,
+    P_DMF_WH,
     P_E_FPX,
     P_E_FPY,
     P_E_FPZ,
@@ -67,6 +71,7 @@ from dctval.model.layout import (
     P_HCG,
     P_HS_C,
     P_HS_K,
+    P_HS_LASH,
     P_HUBZ_F,
     P_HUBZ_R,
     P_I_C1,
@@ -93,6 +98,8 @@ from dctval.model.layout import (
     P_MF1,
     P_MF2,
     P_MP,
+    P_MS_GAP,
+    P_MS_K,
     P_MW_F,
     P_MW_R,
     P_NT,
@@ -209,6 +216,10 @@ def pack(params, surface, road, replay=None, *, static: bool = False) -> ModelDa
     p[P_DMF_K1], p[P_DMF_K2], p[P_DMF_K3] = d.stiffness
     p[P_DMF_PHI1], p[P_DMF_PHI2] = d.stage_angles
     p[P_DMF_C] = d.damping
+    p[P_DMF_TH], p[P_DMF_WH] = d.hysteresis_torque, d.hysteresis_speed
+    p[P_CL_GAMMA], p[P_CL_SREF] = cl.mu_slip_gradient, cl.mu_reference_slip
+    p[P_HS_LASH] = dl.backlash
+    p[P_MS_GAP], p[P_MS_K] = mo.end_stop_gap, mo.end_stop_stiffness
     p[P_CL_MUK], p[P_CL_MUS] = cl.mu_kinetic, cl.mu_static
     p[P_CL_REFF], p[P_CL_Z] = cl.effective_radius, cl.surfaces
     p[P_CL_FMAX] = cl.max_normal_force

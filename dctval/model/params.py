@@ -104,6 +104,11 @@ class DMFParams:
         Twist where stage 2 and the end stop begin (φ₁, φ₂) [rad].
     damping
         C₂ [N·m·s/rad].
+    hysteresis_torque
+        Friction torque of the arc springs in their guides [N·m]: the hysteresis of the DMF's
+        torque–twist curve (:func:`~dctval.model.dmf.dmf_hysteresis_torque`).
+    hysteresis_speed
+        Twist rate over which that friction reverses (tanh width) [rad/s].
     """
 
     primary_inertia: float
@@ -111,6 +116,8 @@ class DMFParams:
     stiffness: tuple[float, ...]
     stage_angles: tuple[float, ...]
     damping: float
+    hysteresis_torque: float
+    hysteresis_speed: float
 
     _signed: ClassVar[tuple[str, ...]] = ()
 
@@ -136,6 +143,12 @@ class ClutchParams:
         Pressure that just overcomes the release springs [Pa].
     disc_inertia
         (clutch 1, clutch 2) disc (slave) inertias [kg·m²].
+    mu_slip_gradient
+        Relative change of the kinetic friction coefficient per ``mu_reference_slip`` of slip
+        speed [1] (:func:`~dctval.model.clutch.friction_coefficient`; < 0 is the root of
+        judder).
+    mu_reference_slip
+        Slip speed at which ``mu_kinetic`` holds [rad/s].
     """
 
     mu_kinetic: float
@@ -147,8 +160,10 @@ class ClutchParams:
     actuator_area: float
     kiss_pressure: float
     disc_inertia: tuple[float, ...]
+    mu_slip_gradient: float
+    mu_reference_slip: float
 
-    _signed: ClassVar[tuple[str, ...]] = ()
+    _signed: ClassVar[tuple[str, ...]] = ("mu_slip_gradient",)
 
     @property
     def effective_radius(self) -> float:
@@ -269,6 +284,9 @@ class DrivelineParams:
         c₁₀ of each half shaft [N·m·s/rad].
     wheel_inertia
         Spin inertia of one wheel with tyre [kg·m²].
+    backlash
+        Total lash of the driveline between the gearbox and each wheel, lumped in the half
+        shaft [rad] (:func:`~dctval.model.wheel.backlash_twist`).
     """
 
     input_shaft_stiffness: tuple[float, ...]
@@ -276,6 +294,7 @@ class DrivelineParams:
     halfshaft_stiffness: float
     halfshaft_damping: float
     wheel_inertia: float
+    backlash: float
 
     _signed: ClassVar[tuple[str, ...]] = ()
 
@@ -298,6 +317,10 @@ class MountParams:
         Per-axis stiffness (k_u, k_v, k_w) per mount [N/m].
     damping
         Per-axis damping (c_u, c_v, c_w) per mount [N·s/m].
+    end_stop_gap
+        Deflection at which each mount's end stop (snubber) starts [m].
+    end_stop_stiffness
+        Cubic coefficient of the progressive end stop, F = k_e (|Δ| − gap)³ [N/m³].
     """
 
     mass: float
@@ -306,6 +329,8 @@ class MountParams:
     positions: tuple[tuple[float, ...], ...]
     stiffness: tuple[tuple[float, ...], ...]
     damping: tuple[tuple[float, ...], ...]
+    end_stop_gap: float
+    end_stop_stiffness: float
 
     _signed: ClassVar[tuple[str, ...]] = ("inertia", "cg", "positions")
 

@@ -63,3 +63,22 @@ def longitudinal_force(u: float, u_rate: float, v: float, f_normal: float, sigma
     arg = kappa + w * tau_d * u_rate / sigma
     fn = f_normal if f_normal > 0.0 else 0.0
     return adhesion_coefficient(arg, c1, c2, c3) * fn, kappa
+
+
+@njit(cache=True)
+def backlash_twist(twist: float, lash: float) -> float:
+    """Twist [rad] that loads a shaft with total ``lash`` [rad] in its drive (numba kernel).
+
+    Dead zone: 0 while |twist| ≤ lash/2 (the teeth or splines are apart), twist ∓ lash/2 in
+    contact. The shaft's spring and damper act only in contact, so closing the gap is an
+    impact (the spring takes the relative speed up at once) and the potential energy is
+    ½ k (twist ∓ lash/2)². Lumping the lash between gearbox and wheel in the half shaft
+    follows Lagerberg & Egardt, "Backlash estimation with application to automotive
+    powertrains", IEEE Trans. Control Syst. Technol. 15 (2007) 483–493.
+    """
+    half = 0.5 * lash
+    if twist > half:
+        return twist - half
+    if twist < -half:
+        return twist + half
+    return 0.0

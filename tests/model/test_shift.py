@@ -120,8 +120,10 @@ def test_torque_phase_has_no_tie_up_and_no_flare(flat8):
     for e, (off, on) in zip(run.shifts, ((tc1, tc2), (tc2, tc1))):
         tp = (t >= e["torque_phase_start"]) & (t < e["torque_phase_start"]
                                                + PARAMS.shift.torque_phase_time)
-        # tie-up would drive the off-going clutch's torque negative (braking the output)
-        assert off[tp].min() > -5.0
+        # tie-up would drive the off-going clutch's torque negative (braking the output); the
+        # driveline's torsional ringing moves it by a few N·m
+        t_e = rec["engine_torque"].values[tp]
+        assert off[tp].min() > -0.1 * t_e.mean()
         # flare: the engine runs away from the off-going gear's speed (kinematic, from the
         # differential: the clutch discs ring on their shafts)
         # wheels (the differential rings on the half shafts)

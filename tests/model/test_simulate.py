@@ -101,8 +101,15 @@ def test_reported_torques_are_what_ecu_and_tcu_report(flat):
     sent = flat["clutch1_torque_transmitted"].values
     slipping = (t > 0.45) & (t < lock - 0.01)
     locked = t > lock + 0.05
-    # slipping: the TCU's capacity is the friction torque; locked: capacity above the need
-    np.testing.assert_allclose(sent[slipping], cap[slipping], rtol=1e-9)
+    # slipping: the friction torque is the TCU's capacity (its command, valid at the reference
+    # slip) × μ(slip)/μ_k, the facing's friction over slip speed; locked: capacity above need
+    cl = load_params().clutch
+    slip = flat["slip_speed"].values[slipping]
+    mu = cl.mu_kinetic * np.clip(1.0 + cl.mu_slip_gradient * (np.abs(slip)
+                                                               / cl.mu_reference_slip - 1.0),
+                                 0.5, 1.5)
+    np.testing.assert_allclose(sent[slipping], cap[slipping] * mu / cl.mu_kinetic, rtol=1e-9)
+    assert not np.allclose(sent[slipping], cap[slipping], rtol=1e-3)   # μ does vary
     assert np.all(cap[locked] > np.abs(sent[locked]))
     # the ECU's engine torque is the mean: no firing orders, unlike the crank torque
     total = flat["engine_torque_total"].values
