@@ -11,7 +11,14 @@ Prints, all measured in this run on this machine:
 * wall time of :func:`dctval.model.integrate.solve_ivp_run` (RK45 at rtol 1e-6 and 1e-4, the
   same right-hand side, initial state and switching events) and the ratio to the RK4 path;
 * the accuracy of both against RK4 at a 10× finer step (max error of the clutch master and
-  slave speeds relative to their maximum), so the speed-up is at comparable accuracy.
+  slave speeds relative to their maximum), so the speed-up is at comparable accuracy;
+* the whole ``dctval simulate`` process (start-up, cached kernels, integration, summary) for a
+  5 s flat launch and an 8 s one with its 1→2 and 2→3 shifts, warm, against the targets of
+  issue 13 (1.5 s and 2.5 s), and the same 5 s launch through ``solve_ivp`` in-process.
+
+The RK4-vs-solve_ivp comparison runs first gear only (``[shift] max_gear = 1``):
+:func:`~dctval.model.integrate.solve_ivp_run` has the clutch/brake events but not the shift
+strategy's between-step updates.
 """
 
 from __future__ import annotations
@@ -60,6 +67,8 @@ def main() -> int:
     print(f"numba compile (cold cache, incl. imports): {cold:6.2f} s")
     print(f"load from cache (warm, incl. imports):     {warm:6.2f} s")
 
+    from dataclasses import replace
+
     from dctval.model.assembly import pack
     from dctval.model.integrate import solve_ivp_run
     from dctval.model.layout import P_E_IDLE
@@ -73,14 +82,22 @@ def main() -> int:
     )
 
     simulate(args.scenario, duration=0.05)          # make sure everything is compiled/loaded
+    for seconds, target in ((5.0, 1.5), (8.0, 2.5)):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "dctval", "simulate", "--scenario", "flat",
+                        "--duration", f"{seconds:g}"], check=True, capture_output=True)
+        wall = time.perf_counter() - t0
+        print(f"dctval simulate --duration {seconds:g} (whole process, warm): {wall:6.2f} s "
+              f"(target {target:g} s: {wall / target:4.2f}× the target)")
+    params = replace(load_params(), shift=replace(load_params().shift, max_gear=1))
     t0 = time.perf_counter()
-    rec = simulate(args.scenario, duration=args.duration)
+    rec = simulate(args.scenario, params, duration=args.duration)
     rk4 = time.perf_counter() - t0
     step = rec.metadata.extra["step"]
-    print(f"RK4 (step {step:g} s), {args.duration:g} s {args.scenario} launch: {rk4:6.2f} s wall,"
+    print(f"RK4 (step {step:g} s), {args.duration:g} s {args.scenario} launch, first gear: "
+          f"{rk4:6.2f} s wall,"
           f" real-time factor {args.duration / rk4:5.1f}")
 
-    params = load_params()
     sc = resolve(args.scenario, None)
     road = sc.road(length=max(100.0, 30.0 * args.duration + 30.0))
     data = pack(params, sc.surface_params, road)
@@ -97,9 +114,9 @@ def main() -> int:
               f"{ivp / rk4:5.1f}× the RK4 time")
 
     if not args.no_reference:
-        _, y_rk4, _, _, _ = simulate_states(args.scenario, duration=args.duration)
+        _, y_rk4, _, _, _ = simulate_states(args.scenario, params, duration=args.duration)
         t0 = time.perf_counter()
-        _, y_ref, _, _, _ = simulate_states(args.scenario, duration=args.duration,
+        _, y_ref, _, _, _ = simulate_states(args.scenario, params, duration=args.duration,
                                             step=step / 10)
         ref = time.perf_counter() - t0
         print(f"RK4 reference (step {step / 10:g} s): {ref:6.2f} s wall")
