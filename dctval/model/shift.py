@@ -354,11 +354,10 @@ def shift_update(t: float, y: np.ndarray, mode: np.ndarray, ms: np.ndarray, p: n
     if phase == PH_NONE:
         if ms[MS_TLOCK] > 1e8 or t < ms[MS_TLOCK] + p[P_TCLAMP]:
             return
-        if t - y[D_TEND] < p[P_SH_MINT]:
-            return
         want = desired_gear(t, gear, y[D_VREF], aux[A_PEDAL], p, ar)
         idle = 2 if gear % 2 == 1 else 1
-        if want != gear:
+        # a new shift waits min_interval after the last; the pre-selection does not
+        if want != gear and t - y[D_TEND] >= p[P_SH_MINT]:
             target = gear + 1 if want > gear else gear - 1
             sel = int(y[D_SEL1] if idle == 1 else y[D_SEL2])
             if sel != target:

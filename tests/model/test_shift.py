@@ -198,3 +198,27 @@ def test_simulate_metadata_carries_the_shift_events():
     events = rec.metadata.extra["shift_events"]
     assert [(e["from"], e["to"]) for e in events] == [(1, 2)]
     assert events[0]["torque_phase_start"] < events[0]["inertia_phase_end"] < 3.0
+
+
+def test_idle_shaft_preselects_the_next_gear_through_its_synchroniser(flat8):
+    run, rec = flat8
+    t = run.t
+    sel1 = rec["shaft1_gear"].values
+    e12 = run.shifts[0]
+    end12 = e12["inertia_phase_end"] + PARAMS.shift.clamp_time
+    # right after the 1→2 shift: shaft 1 opens 1st (0: synchronising) and engages 3rd
+    sync = np.flatnonzero((sel1 == 0) & (t > e12["inertia_phase_end"]))
+    assert sync.size and t[sync[0]] < end12 + 0.01
+    engaged = np.flatnonzero((sel1 == 3) & (t > t[sync[0]]))
+    assert engaged.size and t[engaged[0]] < run.shifts[1]["torque_phase_start"]
+    # the cone carried its friction torque while synchronising, nothing otherwise
+    syn = rec["synchroniser_torque_1"].values
+    assert np.max(np.abs(syn[sync])) == pytest.approx(PARAMS.shift.synchro_torque, rel=0.05)
+    assert np.all(syn[engaged] == 0.0)
+    # once engaged the idle clutch-1 disc turns at 3rd's ratio × output shaft 1 (through the
+    # input shaft's torsion: within 1 %)
+    from dctval.model.layout import C1, O1
+
+    i = engaged[engaged < np.searchsorted(t, run.shifts[1]["torque_phase_start"])]
+    ratio = np.median(run.y[i, OM + C1] / run.y[i, OM + O1])
+    assert ratio == pytest.approx(PARAMS.gears.third.ratio, rel=0.01)
