@@ -39,9 +39,9 @@ import numpy as np
 from numba import njit
 
 from dctval.model.body import corner_forces, sensor_acceleration
-from dctval.model.clutch import clutch_capacity
+from dctval.model.clutch import clutch_capacity, friction_coefficient
 from dctval.model.control import launch_controls, traction_control
-from dctval.model.dmf import dmf_spring_torque
+from dctval.model.dmf import dmf_hysteresis_torque, dmf_spring_torque
 from dctval.model.engine import harmonic_factor, mean_torque, reciprocating_torque_force
 from dctval.model.gears import mesh_stiffness
 from dctval.model.layout import (
@@ -51,6 +51,7 @@ from dctval.model.layout import (
     A_CAP1,
     A_CAP2,
     A_FN1,
+    A_FN2,
     A_FREE,
     A_GRADE,
     A_LOAD,
@@ -62,15 +63,18 @@ from dctval.model.layout import (
     A_ROAD,
     A_SLIP,
     A_SUSP,
+    A_SYNC1,
     A_TB,
     A_TC1,
     A_TC1CMD,
     A_TC2,
+    A_TC2CMD,
     A_TE,
     A_TEM,
     A_THS,
     A_TOTHER,
     A_TRAC,
+    A_VREF,
     A_WTARGET,
     AR_ENGMAP,
     AR_HARM,
@@ -84,6 +88,14 @@ from dctval.model.layout import (
     AR_ROAD,
     C1,
     C2,
+    D0,
+    D_OFF1,
+    D_OFF2,
+    D_SEL1,
+    D_SEL2,
+    D_SYNC1,
+    D_SYNC2,
+    D_VREF,
     DF,
     E_AERO,
     E_BRAKE,
@@ -95,6 +107,7 @@ from dctval.model.layout import (
     E_MESH_PARAM,
     E_REACTION,
     E_ROLLING,
+    E_SYNC,
     E_TYRE_X,
     E_TYRE_Z,
     F1,
@@ -110,12 +123,14 @@ from dctval.model.layout import (
     MESH_C,
     MESH_GAMMA,
     MESH_K,
+    MESH_ROW_OF_GEAR,
     MESH_RP,
     MESH_RW,
     MESH_Z,
     MS_TLOCK,
     N_INTERNAL,
     NR,
+    NY,
     O1,
     O2,
     OM,
@@ -129,9 +144,12 @@ from dctval.model.layout import (
     P_CGX,
     P_CGY,
     P_CGZ,
+    P_CL_FMAX,
+    P_CL_GAMMA,
     P_CL_MUK,
     P_CL_MUS,
     P_CL_REFF,
+    P_CL_SREF,
     P_CL_Z,
     P_CR,
     P_CS1,
@@ -146,6 +164,8 @@ from dctval.model.layout import (
     P_DMF_K3,
     P_DMF_PHI1,
     P_DMF_PHI2,
+    P_DMF_TH,
+    P_DMF_WH,
     P_E_FPX,
     P_E_FPY,
     P_E_FPZ,
@@ -161,6 +181,7 @@ from dctval.model.layout import (
     P_G,
     P_HS_C,
     P_HS_K,
+    P_HS_LASH,
     P_HUBZ_F,
     P_HUBZ_R,
     P_I_C1,
@@ -187,6 +208,8 @@ from dctval.model.layout import (
     P_MF1,
     P_MF2,
     P_MP,
+    P_MS_GAP,
+    P_MS_K,
     P_MW_F,
     P_MW_R,
     P_NT,
@@ -221,10 +244,11 @@ from dctval.model.mounts import mount_forces
 from dctval.model.packing import MESH_PAIRS, ModelData, pack
 from dctval.model.resistance import rolling_resistance_force
 from dctval.model.road import road_height
+from dctval.model.shift import shift_controls, synchro_torque
 from dctval.model.tire import (
     radial_spring_tire,
 )
-from dctval.model.wheel import deflection_rate, longitudinal_force
+from dctval.model.wheel import backlash_twist, deflection_rate, longitudinal_force
 
 __all__ = ["MESH_PAIRS", "ModelData", "pack", "rhs"]
 
@@ -283,9 +307,10 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     om = y[OM:OM + NR]
     torque = np.zeros(NR)
     p_damp = 0.0
+    e_sync = 0.0
 
     # --- controls -------------------------------------------------------------------------
-    pedal, t_em, tc1_cmd, fn1, bcap, pi_rate, w_target = launch_controls(
+    pedal, t_em, tc1_cmd, _, bcap, pi_rate, w_target = launch_controls(
         t, om[F1], y[PI_STATE], ms[MS_TLOCK], p, engmap, ar[AR_REPLAY])
 
     # traction control cuts the requested torque when the driven wheels spin (not when the
@@ -295,6 +320,12 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
         t_em = traction_control(t_em, 0.5 * (om[W0] + om[W0 + 1]) * p[P_R],
                                 0.5 * (om[W0 + 2] + om[W0 + 3]) * p[P_R], t_drag,
                                 p[P_ASR_SLIP], p[P_ASR_GAIN])
+
+    # --- shift strategy: clutch commands and the engine torque intervention ----------------
+    tc1_cmd, tc2_cmd, t_em = shift_controls(t, y, t_em, tc1_cmd, p, mesh)
+    denom = p[P_CL_MUK] * p[P_CL_REFF] * p[P_CL_Z]
+    fn1 = min(tc1_cmd / denom, p[P_CL_FMAX])
+    fn2 = min(tc2_cmd / denom, p[P_CL_FMAX])
 
     # --- engine (eq. 1) -------------------------------------------------------------------
     if p[P_STATIC] > 0.5:
@@ -309,9 +340,10 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
 
     # --- dual-mass flywheel (eq. 2) -------------------------------------------------------
     phi_d = om[F1] - om[F2]
+    t_hyst = dmf_hysteresis_torque(phi_d, p[P_DMF_TH], p[P_DMF_WH])
     t_dmf = (dmf_spring_torque(th[F1] - th[F2], p[P_DMF_K1], p[P_DMF_K2], p[P_DMF_K3],
-                               p[P_DMF_PHI1], p[P_DMF_PHI2]) + p[P_DMF_C] * phi_d)
-    p_damp += p[P_DMF_C] * phi_d * phi_d
+                               p[P_DMF_PHI1], p[P_DMF_PHI2]) + p[P_DMF_C] * phi_d + t_hyst)
+    p_damp += p[P_DMF_C] * phi_d * phi_d + t_hyst * phi_d
     torque[F1] += te - t_dmf
 
     # --- input shafts (k4, k5): clutch disc → pinion -------------------------------------
@@ -324,24 +356,49 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     torque[G2] += ts2
 
     # --- gear meshes (eqs. 3–5) -----------------------------------------------------------
+    # speed gears: the gear each shaft's synchroniser has engaged (none while synchronising,
+    # when the synchroniser's cone friction acts instead), with the offset that made the
+    # mesh deflection zero at engagement; final drives: fixed rows
     p_param = 0.0
     mesh1_force = 0.0
     for j in range(4):
+        off = 0.0
+        row = j
         if j == 0:
             ip, iw = G1, O1
+            sel = int(y[D_SEL1])
+            off = y[D_OFF1]
         elif j == 1:
             ip, iw = G2, O2
+            sel = int(y[D_SEL2])
+            off = y[D_OFF2]
         elif j == 2:
             ip, iw = O1, DF
+            sel = -1
         else:
             ip, iw = O2, DF
-        rp = mesh[j, MESH_RP]
-        rw = mesh[j, MESH_RW]
-        k, dk = mesh_stiffness(th[ip], mesh[j, MESH_Z], mesh[j, MESH_GAMMA], mesh[j, MESH_K],
-                               coef[j])
-        delta = rp * th[ip] - rw * th[iw]
+            sel = -1
+        if sel == 0:
+            shaft = j + 1
+            t_syn = synchro_torque(shaft, y, p, mesh)
+            sync_gear = int(y[D_SYNC1]) if shaft == 1 else int(y[D_SYNC2])
+            ratio = mesh[MESH_ROW_OF_GEAR[sync_gear], MESH_RW] / mesh[
+                MESH_ROW_OF_GEAR[sync_gear], MESH_RP]
+            torque[ip] -= t_syn
+            torque[iw] += t_syn * ratio
+            e_sync += t_syn * (om[ip] - ratio * om[iw])
+            aux[A_SYNC1 + j] = t_syn
+            continue
+        if j < 2:
+            row = MESH_ROW_OF_GEAR[sel]
+            aux[A_SYNC1 + j] = 0.0
+        rp = mesh[row, MESH_RP]
+        rw = mesh[row, MESH_RW]
+        k, dk = mesh_stiffness(th[ip], mesh[row, MESH_Z], mesh[row, MESH_GAMMA],
+                               mesh[row, MESH_K], coef[row])
+        delta = rp * th[ip] - rw * th[iw] - off
         delta_d = rp * om[ip] - rw * om[iw]
-        c = mesh[j, MESH_C]
+        c = mesh[row, MESH_C]
         force = k * delta + c * delta_d
         torque[ip] -= rp * force
         torque[iw] += rw * force
@@ -351,9 +408,15 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
             mesh1_force = force
 
     # --- half shafts ----------------------------------------------------------------------
-    t_hs0 = p[P_HS_K] * (th[DF] - th[W0]) + p[P_HS_C] * (om[DF] - om[W0])
-    t_hs1 = p[P_HS_K] * (th[DF] - th[W0 + 1]) + p[P_HS_C] * (om[DF] - om[W0 + 1])
-    p_damp += p[P_HS_C] * ((om[DF] - om[W0]) ** 2 + (om[DF] - om[W0 + 1]) ** 2)
+    # (with the driveline's lash: spring and damper act only in contact)
+    lash = p[P_HS_LASH]
+    tw0 = backlash_twist(th[DF] - th[W0], lash)
+    tw1 = backlash_twist(th[DF] - th[W0 + 1], lash)
+    c0 = p[P_HS_C] if tw0 != 0.0 or lash <= 0.0 else 0.0
+    c1 = p[P_HS_C] if tw1 != 0.0 or lash <= 0.0 else 0.0
+    t_hs0 = p[P_HS_K] * tw0 + c0 * (om[DF] - om[W0])
+    t_hs1 = p[P_HS_K] * tw1 + c1 * (om[DF] - om[W0 + 1])
+    p_damp += c0 * (om[DF] - om[W0]) ** 2 + c1 * (om[DF] - om[W0 + 1]) ** 2
     torque[DF] -= t_hs0 + t_hs1
     torque[W0] += t_hs0
     torque[W0 + 1] += t_hs1
@@ -362,10 +425,13 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     muk = p[P_CL_MUK]
     reff = p[P_CL_REFF]
     zc = p[P_CL_Z]
-    cap1 = clutch_capacity(fn1, muk, reff, zc)
+    # kinetic friction over slip speed (the commanded torque holds at the reference slip)
+    mu1 = friction_coefficient(om[F2] - om[C1], muk, p[P_CL_GAMMA], p[P_CL_SREF])
+    mu2 = friction_coefficient(om[F2] - om[C2], muk, p[P_CL_GAMMA], p[P_CL_SREF])
+    cap1 = clutch_capacity(fn1, mu1, reff, zc)
     cap1s = clutch_capacity(fn1, p[P_CL_MUS], reff, zc)
-    cap2 = 0.0
-    cap2s = 0.0
+    cap2 = clutch_capacity(fn2, mu2, reff, zc)
+    cap2s = clutch_capacity(fn2, p[P_CL_MUS], reff, zc)
     lock1 = mode[M_LOCK_C1] == 1
     lock2 = mode[M_LOCK_C2] == 1
     tc1 = 0.0 if lock1 else cap1 * mode[M_DIR_C1]
@@ -505,7 +571,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     preload[2] = p[P_MF2]
     gen = np.empty(6)
     fxm, fzm, mym, pdm, _ = mount_forces(q_pt, v_pt, xb, zb, pb, vxb, vzb, wb, cg,
-                                         ar[AR_MPOS], ar[AR_MK], ar[AR_MC], preload, gen)
+                                         ar[AR_MPOS], ar[AR_MK], ar[AR_MC], preload, gen,
+                                         p[P_MS_GAP], p[P_MS_K])
     p_damp += pdm
     mp = p[P_MP]
     gen[2] -= mp * grav
@@ -565,6 +632,9 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     dy[E_MESH_PARAM] = p_param
     dy[E_FREE_FORCE] = p_free
     dy[E_REACTION] = p_react
+    dy[E_SYNC] = e_sync
+    for k in range(D0, NY):
+        dy[k] = 0.0
 
     # --- auxiliary outputs ----------------------------------------------------------------
     aux[A_TE] = te
@@ -588,3 +658,6 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     aux[A_TC1CMD] = tc1_cmd
     aux[A_FREE] = f_free
     aux[A_FN1] = fn1
+    aux[A_FN2] = fn2
+    aux[A_TC2CMD] = tc2_cmd
+    aux[A_VREF] = y[D_VREF]

@@ -104,6 +104,11 @@ class DMFParams:
         Twist where stage 2 and the end stop begin (φ₁, φ₂) [rad].
     damping
         C₂ [N·m·s/rad].
+    hysteresis_torque
+        Friction torque of the arc springs in their guides [N·m]: the hysteresis of the DMF's
+        torque–twist curve (:func:`~dctval.model.dmf.dmf_hysteresis_torque`).
+    hysteresis_speed
+        Twist rate over which that friction reverses (tanh width) [rad/s].
     """
 
     primary_inertia: float
@@ -111,6 +116,8 @@ class DMFParams:
     stiffness: tuple[float, ...]
     stage_angles: tuple[float, ...]
     damping: float
+    hysteresis_torque: float
+    hysteresis_speed: float
 
     _signed: ClassVar[tuple[str, ...]] = ()
 
@@ -136,6 +143,12 @@ class ClutchParams:
         Pressure that just overcomes the release springs [Pa].
     disc_inertia
         (clutch 1, clutch 2) disc (slave) inertias [kg·m²].
+    mu_slip_gradient
+        Relative change of the kinetic friction coefficient per ``mu_reference_slip`` of slip
+        speed [1] (:func:`~dctval.model.clutch.friction_coefficient`; < 0 is the root of
+        judder).
+    mu_reference_slip
+        Slip speed at which ``mu_kinetic`` holds [rad/s].
     """
 
     mu_kinetic: float
@@ -147,8 +160,10 @@ class ClutchParams:
     actuator_area: float
     kiss_pressure: float
     disc_inertia: tuple[float, ...]
+    mu_slip_gradient: float
+    mu_reference_slip: float
 
-    _signed: ClassVar[tuple[str, ...]] = ()
+    _signed: ClassVar[tuple[str, ...]] = ("mu_slip_gradient",)
 
     @property
     def effective_radius(self) -> float:
@@ -228,6 +243,9 @@ class GearParams:
     ----------
     first, second
         The engaged 1st and pre-selected 2nd gear meshes (input shaft → output shaft).
+    third
+        3rd gear on input shaft 1 → output shaft 1 (selected by the synchroniser when the
+        shift strategy pre-selects it, :mod:`dctval.model.shift`).
     final1, final2
         Final-drive meshes of output shafts 1 and 2 onto the differential ring gear.
     input_inertia
@@ -240,6 +258,7 @@ class GearParams:
 
     first: MeshParams
     second: MeshParams
+    third: MeshParams
     final1: MeshParams
     final2: MeshParams
     input_inertia: tuple[float, ...]
@@ -265,6 +284,9 @@ class DrivelineParams:
         c₁₀ of each half shaft [N·m·s/rad].
     wheel_inertia
         Spin inertia of one wheel with tyre [kg·m²].
+    backlash
+        Total lash of the driveline between the gearbox and each wheel, lumped in the half
+        shaft [rad] (:func:`~dctval.model.wheel.backlash_twist`).
     """
 
     input_shaft_stiffness: tuple[float, ...]
@@ -272,6 +294,7 @@ class DrivelineParams:
     halfshaft_stiffness: float
     halfshaft_damping: float
     wheel_inertia: float
+    backlash: float
 
     _signed: ClassVar[tuple[str, ...]] = ()
 
@@ -294,6 +317,10 @@ class MountParams:
         Per-axis stiffness (k_u, k_v, k_w) per mount [N/m].
     damping
         Per-axis damping (c_u, c_v, c_w) per mount [N·s/m].
+    end_stop_gap
+        Deflection at which each mount's end stop (snubber) starts [m].
+    end_stop_stiffness
+        Cubic coefficient of the progressive end stop, F = k_e (|Δ| − gap)³ [N/m³].
     """
 
     mass: float
@@ -302,6 +329,8 @@ class MountParams:
     positions: tuple[tuple[float, ...], ...]
     stiffness: tuple[tuple[float, ...], ...]
     damping: tuple[tuple[float, ...], ...]
+    end_stop_gap: float
+    end_stop_stiffness: float
 
     _signed: ClassVar[tuple[str, ...]] = ("inertia", "cg", "positions")
 
@@ -467,6 +496,61 @@ class DriverParams:
 
 
 @dataclass(frozen=True)
+class ShiftParams:
+    """The TCU's shift strategy (:mod:`dctval.model.shift`): schedule, phases, synchronisers.
+
+    Attributes
+    ----------
+    max_gear
+        Highest gear the schedule uses (1: a first-gear-only launch, the paper's runs; 2 or 3).
+    schedule_pedal
+        Pedal positions [1] of the schedule's columns (increasing).
+    upshift_speed
+        Rows 1→2, 2→3: vehicle speed [m/s] above which the TCU upshifts, over pedal.
+    downshift_speed
+        Rows 2→1, 3→2: vehicle speed [m/s] below which it downshifts (kickdown at high pedal).
+    torque_phase_time
+        Duration of the torque phase [s]: the off-going clutch's capacity ramps down while the
+        on-coming's ramps up.
+    inertia_phase_time
+        Target duration of the inertia phase [s]: the on-coming clutch slips the engine to the
+        new gear's speed.
+    clamp_time
+        Ramp of the on-coming clutch to full clamp (and of the engine torque back) [s].
+    torque_reserve
+        Off-going clutch capacity over the engine torque during the torque phase [1] (> 1:
+        the off-going clutch stays locked until it hands over: no flare).
+    torque_cut
+        Engine torque intervention during an upshift's inertia phase: fraction of the demand
+        taken away [1].
+    speed_gain
+        Gain of the clutch torque on the engine-speed error in the inertia phase [N·m·s/rad].
+    min_interval
+        Least time between the end of one shift and the start of the next [s].
+    synchro_torque
+        Friction torque of a synchroniser cone pre-selecting a gear on the idle shaft [N·m].
+    synchro_tolerance
+        Slip speed under which the synchroniser's dog engages [rad/s].
+    """
+
+    max_gear: int
+    schedule_pedal: tuple[float, ...]
+    upshift_speed: tuple[tuple[float, ...], ...]
+    downshift_speed: tuple[tuple[float, ...], ...]
+    torque_phase_time: float
+    inertia_phase_time: float
+    clamp_time: float
+    torque_reserve: float
+    torque_cut: float
+    speed_gain: float
+    min_interval: float
+    synchro_torque: float
+    synchro_tolerance: float
+
+    _signed: ClassVar[tuple[str, ...]] = ()
+
+
+@dataclass(frozen=True)
 class NumericsParams:
     """Integration settings.
 
@@ -503,6 +587,7 @@ class VehicleParams:
     suspension: SuspensionParams
     tyre: TyreParams
     driver: DriverParams
+    shift: ShiftParams
     numerics: NumericsParams
     source: tuple[str, ...] = ()
     sha256: str = ""

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dctval.core.errors import InputError
+from dctval.core.errors import DctvalError, InputError
 from dctval.core.recording import Recording, RecordingMetadata, Signal
 from dctval.model.assembly import ModelData, pack, rhs
 from dctval.model.control import ReplayInputs
@@ -43,6 +43,7 @@ from dctval.model.layout import (
     A_AZ,
     A_BCAP,
     A_FN1,
+    A_FN2,
     A_FREE,
     A_LOAD,
     A_MOUNT_FX,
@@ -52,9 +53,11 @@ from dctval.model.layout import (
     A_ROAD,
     A_SLIP,
     A_SUSP,
+    A_SYNC1,
     A_TC1,
     A_TC1CMD,
     A_TC2,
+    A_TC2CMD,
     A_TE,
     A_TEM,
     A_THS,
@@ -62,13 +65,20 @@ from dctval.model.layout import (
     AR_REPLAY,
     C1,
     C2,
+    D_GEAR,
+    D_PHASE,
+    D_SEL1,
+    D_SEL2,
+    D_TARGET,
     E_CLUTCH1,
+    E_CLUTCH2,
     F1,
     F2,
     M_DIR_B,
     M_DIR_C1,
     M_DIR_C2,
     M_LOCK_B,
+    MS_FAIL,
     MS_TLOCK,
     NAUX,
     NMODE,
@@ -99,6 +109,7 @@ from dctval.model.layout import (
 )
 from dctval.model.params import VehicleParams
 from dctval.model.params_toml import load_params
+from dctval.model.shift import initial_shift_states, shift_events
 
 #: Simulated seconds per chunk between progress updates.
 CHUNK = 0.25
@@ -140,6 +151,7 @@ def initial_mode(data: ModelData) -> tuple[np.ndarray, np.ndarray]:
     mode[M_DIR_C2] = 1
     ms = np.zeros(NMS)
     ms[MS_TLOCK] = 1e9
+    ms[MS_FAIL] = -1.0
     return mode, ms
 
 
@@ -159,6 +171,7 @@ def static_equilibrium(data: ModelData, road, engine_speed: float,
     p_static = data.p.copy()
     p_static[P_STATIC] = 1.0
     y = np.zeros(NY)
+    initial_shift_states(y)
     y[OM + F1] = engine_speed
     y[OM + F2] = engine_speed
     ref = data.reference
@@ -207,16 +220,32 @@ class _Run:
     lockup_time: float | None
     wall_time: float
     first_chunk_time: float | None
+    shifts: list
+
+
+def _step_source(params: VehicleParams, step: float | None) -> tuple[str | None, str]:
+    """Where the step came from, for an error: (file, position)."""
+    if step is not None:
+        return None, "step"
+    return (params.source[-1] if params.source else None), "key numerics.step"
 
 
 def _integrate(params: VehicleParams, sc, *, duration: float, inputs: ReplayInputs | None,
-               rate: float, step: float | None, road, progress: bool | None) -> _Run:
+               rate: float, step: float | None, road, progress: bool | None,
+               check_stability: bool = True) -> _Run:
     """Check the run's settings, set it up from static equilibrium and integrate it.
 
     The one integration path of :func:`simulate` and :func:`simulate_states`: the RK4 runs in
     chunks of ``CHUNK`` seconds so a progress bar can follow it on a terminal.
+
+    Fails loudly: a step beyond RK4's stability limit on the model's stiffest mode
+    (:mod:`dctval.model.stability`) is refused before the run (:class:`InputError`); a state
+    that stops being finite during the run ends it with a :class:`DctvalError` naming the
+    simulated time, the step and that mode. ``check_stability=False`` skips the first check
+    (tests of the second).
     """
     from dctval.core.progress import Progress
+    from dctval.model.stability import stability_limit
 
     if not (duration > 0 and np.isfinite(duration)):
         raise InputError(None, f"duration must be positive, got {duration}")
@@ -234,6 +263,11 @@ def _integrate(params: VehicleParams, sc, *, duration: float, inputs: ReplayInpu
     mode, ms = initial_mode(data)
     w0 = inputs.engine_speed0 if (inputs is not None and inputs.engine_speed0) else None
     y = static_equilibrium(data, road, w0 if w0 else data.p[P_E_IDLE], mode, ms)
+    limit = stability_limit(data, y, mode, ms)
+    if check_stability and h > limit.step_limit:
+        path, position = _step_source(params, step)
+        raise InputError(path, f"integrator step {h:g} s is beyond RK4's stability limit: "
+                         f"{limit.describe()}", position)
     n_out = int(round(duration * rate))
     out_t = np.empty(n_out + 1)
     out_y = np.empty((n_out + 1, NY))
@@ -249,6 +283,10 @@ def _integrate(params: VehicleParams, sc, *, duration: float, inputs: ReplayInpu
             c0 = time.perf_counter()
             t = rk4_chunk(t, y, h, k, n_sub, mode, ms, data.p, data.arrays, out_t, out_y,
                           out_aux, done)
+            if ms[MS_FAIL] >= 0.0:
+                raise DctvalError(
+                    f"simulation diverged at t = {ms[MS_FAIL]:.4f} s (state not finite after "
+                    f"the RK4 step from there, step {h:g} s); {limit.describe()}")
             if compile_time is None:
                 compile_time = time.perf_counter() - c0
             done += k
@@ -260,7 +298,7 @@ def _integrate(params: VehicleParams, sc, *, duration: float, inputs: ReplayInpu
     out_aux[n_out] = aux_last
     t_lock = float(ms[MS_TLOCK])
     return _Run(out_t, out_y, out_aux, data, h, t_lock if t_lock < 1e8 else None,
-                time.perf_counter() - t0_wall, compile_time)
+                time.perf_counter() - t0_wall, compile_time, shift_events(ms))
 
 
 def simulate(scenario="flat", params: VehicleParams | None = None, *, duration: float = 5.0,
@@ -313,6 +351,7 @@ def simulate(scenario="flat", params: VehicleParams | None = None, *, duration: 
         "duration": duration,
         "launch_delay": float(run.data.p[P_T0]),
         "lockup_time": run.lockup_time,
+        "shift_events": run.shifts,
         "mode": "replay" if inputs is not None else "default launch strategy",
         "wall_time": run.wall_time,
         "first_chunk_time": run.first_chunk_time,
@@ -344,9 +383,9 @@ def build_recording(t: np.ndarray, y: np.ndarray, aux: np.ndarray, data: ModelDa
         # what the TCU reports: the commanded torque capacity (= the transmitted torque while
         # slipping, above it when locked); clutch 2 is open
         "clutch1_torque": (aux[:, A_TC1CMD], "N·m"),
-        "clutch2_torque": (np.zeros_like(t), "N·m"),
+        "clutch2_torque": (aux[:, A_TC2CMD], "N·m"),
         "clutch1_pressure": (params.clutch.pressure(aux[:, A_FN1]), "Pa"),
-        "clutch2_pressure": (np.zeros_like(t), "Pa"),
+        "clutch2_pressure": (params.clutch.pressure(aux[:, A_FN2]), "Pa"),
         "accel_x": (ax, "m/s²"),
         "accel_z": (az, "m/s²"),
         "vehicle_speed": (y[:, V + XB], "m/s"),
@@ -356,7 +395,7 @@ def build_recording(t: np.ndarray, y: np.ndarray, aux: np.ndarray, data: ModelDa
         "wheel_speed_rr": (om[:, W0 + 3] * r_rear, "m/s"),
         "accelerator_pedal": (aux[:, A_PEDAL], "1"),
         "brake": (aux[:, A_BCAP] / brake_max if brake_max > 0 else aux[:, A_BCAP] * 0, "1"),
-        "gear": (np.ones_like(t), "1"),
+        "gear": (y[:, D_GEAR], "1"),
         # model-only signals
         "crank_speed": (om[:, F1], "rad/s"),
         # instantaneous crank torque: mean × (1 + firing harmonics) + reciprocating inertia
@@ -370,6 +409,15 @@ def build_recording(t: np.ndarray, y: np.ndarray, aux: np.ndarray, data: ModelDa
         "slip_speed": (slip, "rad/s"),
         "slip_power": (tc1 * slip, "W"),
         "slip_work": (y[:, E_CLUTCH1], "J"),
+        "clutch2_slip_speed": (om[:, F2] - om[:, C2], "rad/s"),
+        "clutch2_slip_power": (aux[:, A_TC2] * (om[:, F2] - om[:, C2]), "W"),
+        "clutch2_slip_work": (y[:, E_CLUTCH2], "J"),
+        "shift_phase": (y[:, D_PHASE], "1"),
+        "target_gear": (y[:, D_TARGET], "1"),
+        "shaft1_gear": (y[:, D_SEL1], "1"),
+        "shaft2_gear": (y[:, D_SEL2], "1"),
+        "synchroniser_torque_1": (aux[:, A_SYNC1], "N·m"),
+        "synchroniser_torque_2": (aux[:, A_SYNC1 + 1], "N·m"),
         "mount_force_x": (aux[:, A_MOUNT_FX], "N"),
         "mount_force_z": (aux[:, A_MOUNT_FZ], "N"),
         "suspension_force_f": (aux[:, A_SUSP] + aux[:, A_SUSP + 1], "N"),
