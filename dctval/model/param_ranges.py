@@ -188,6 +188,38 @@ RANGES: dict[str, Range | tuple[Range, ...]] = {
     "driver.brake_release": _TIME,
     "driver.traction_slip": Range(0.0, 1.0, "1", "a slip ratio"),
     "driver.traction_gain": Range(0.0, 1e4, "N·m·s/m", "0 switches traction control off"),
+    # nonlinearities (issue 13)
+    "dmf.hysteresis_torque": Range(0.0, 200.0, "N·m", "arc-spring friction, a few to ~30 N·m "
+                                   "(0: none)"),
+    "dmf.hysteresis_speed": Range(1e-3, 100.0, "rad/s", "tanh width of the friction "
+                                  "reversal; 0 divides by zero"),
+    "clutch.mu_slip_gradient": Range(-0.5, 0.5, "1", "μ changes by a few % per reference "
+                                     "slip; beyond ±50 % the lining is not a clutch"),
+    "clutch.mu_reference_slip": Range(0.1, 1000.0, "rad/s", "the slip where mu_kinetic holds; "
+                                      "0 divides by zero"),
+    "driveline.backlash": Range(0.0, 0.2, "rad", "a few mrad per side; 0.2 rad is a broken "
+                                "spline"),
+    "mounts.end_stop_gap": Range(1e-4, 0.1, "m", "snubber clearance, mm to a few cm"),
+    "mounts.end_stop_stiffness": Range(0.0, 1e14, "N/m³", "cubic snubber coefficient "
+                                       "(0: no end stop)"),
+    # shift strategy (issue 13)
+    "shift.max_gear": Range(1, 3, "1", "the model has gears 1 to 3"),
+    "shift.schedule_pedal": Range(0.0, 1.0, "1", "pedal positions"),
+    "shift.upshift_speed": Range(0.0, 80.0, "m/s", "vehicle speeds up to 288 km/h"),
+    "shift.downshift_speed": Range(0.0, 80.0, "m/s", "vehicle speeds up to 288 km/h"),
+    "shift.torque_phase_time": Range(0.01, 5.0, "s", "DCT torque phases take 0.1–0.3 s; 0 "
+                                     "divides by zero"),
+    "shift.inertia_phase_time": Range(0.01, 5.0, "s", "0.2–0.6 s; 0 divides by zero"),
+    "shift.clamp_time": Range(0.01, 5.0, "s", "ramp to full clamp; 0 divides by zero"),
+    "shift.torque_reserve": Range(1.0, 5.0, "1", "< 1 lets the off-going clutch slip (flare)"),
+    "shift.torque_cut": Range(0.0, 1.0, "1", "a fraction of the demand"),
+    "shift.speed_gain": Range(0.0, 100.0, "N·m·s/rad", "engine-speed control of the inertia "
+                              "phase; far above it the loop rings at the step"),
+    "shift.min_interval": Range(0.0, 60.0, "s", "least time between shifts"),
+    "shift.synchro_torque": Range(0.1, 1000.0, "N·m", "synchroniser cone torque; 0 never "
+                                  "pre-selects"),
+    "shift.synchro_tolerance": Range(1e-3, 100.0, "rad/s", "dog engagement slip; 0 never "
+                                     "engages"),
     # numerics
     "numerics.step": Range(1e-7, 1e-3, "s", "the paper's 1e-6 s is 20–50× finer than "
                            "accuracy needs (FIELD_NOTES); below 1e-7 s a launch takes hours, "
