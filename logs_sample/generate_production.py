@@ -123,13 +123,29 @@ def production_recording(sim, params, seed: int = SEED):
     return Recording(sigs)
 
 
+def _model_shifts(sim) -> list[dict]:
+    """The model's own shift events: the gear signal changes at the end of the inertia phase
+    (``time``); the ratio moves during the inertia phase, from the end of the torque phase
+    (torque-phase start + the strategy's ``torque_phase_time``) to ``inertia_phase_end``."""
+    from dctval.model.params_toml import load_params
+
+    torque_phase = load_params().shift.torque_phase_time
+    out = []
+    for ev in sim.metadata.extra.get("shift_events", []):
+        start = ev["torque_phase_start"] + torque_phase
+        out.append({"time": START_TIME + ev["inertia_phase_end"], "from_gear": ev["from"],
+                    "to_gear": ev["to"],
+                    "kind": "upshift" if ev["to"] > ev["from"] else "downshift",
+                    "torque_phase_start": START_TIME + ev["torque_phase_start"],
+                    "inertia_phase": [START_TIME + start, START_TIME + ev["inertia_phase_end"]]})
+    return out
+
+
 def truth(sim, log_kpis) -> dict:
     """What the simulation knows, over the band the log's jerk was computed over."""
     from dctval.core.recording import Recording
     from dctval.launch.detect import detect_launches
     from dctval.launch.kpis import launch_kpis
-    from dctval.launch.shifts import detect_shifts
-
     (launch,) = detect_launches(sim)[:1]
     band = log_kpis.jerk_band_x
     # the vehicle's own longitudinal motion (no pitch × g in it, as a speed signal has none)
@@ -148,9 +164,7 @@ def truth(sim, log_kpis) -> dict:
         "max_jerk_x": k_motion.max_jerk_x,
         "max_jerk_x_accelerometer": k_body.max_jerk_x,
         "slip_work": k_body.slip_work,
-        "shifts": [s.to_dict() | {"time": START_TIME + s.time,
-                                  "ratio_left": None, "ratio_reached": None}
-                   for s in detect_shifts(sim)],
+        "shifts": _model_shifts(sim),
         "scenario": SCENARIO, "duration": DURATION, "seed": SEED,
     }
 

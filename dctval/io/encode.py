@@ -244,6 +244,10 @@ def _source_signal(rec: Recording, message: Any, sig: Any,
             return src, "signal"
         si = src.to_si()
         target_unit, factor, offset = si_conversion(sig.unit, full)
+        if si.unit != target_unit and si.unit == "1" and (src.unit or "1") == "1":
+            # a dimensionless raw value (a gear, a flag) in a signal whose DBC unit is text
+            # that is no unit ("gear", "flag", a value table): written as it is
+            target_unit, factor, offset = si.unit, 1.0, 0.0
         if si.unit != target_unit:
             raise InputError(None, f"signal {full!r} is in {src.unit!r} but the DBC says "
                              f"{sig.unit!r}")
@@ -252,7 +256,8 @@ def _source_signal(rec: Recording, message: Any, sig: Any,
     if quantity is None or not rec.has_quantity(quantity):
         return None, "default"
     si = rec.quantity(quantity)
-    target_unit, factor, offset = si_conversion(sig.unit, full)
+    target_unit, factor, offset = si_conversion(sig.unit, full,
+                                                quantity if quantity in QUANTITIES else None)
     expected = QUANTITIES.get(quantity, si.unit)
     if target_unit != expected:
         raise InputError(channel_map.source, f"quantity {quantity!r} ({expected}) is mapped to "

@@ -79,26 +79,48 @@ def _ratio(rec: Recording) -> tuple[np.ndarray, np.ndarray] | None:
     return t, r
 
 
+def _steady_windows(t: np.ndarray, r: np.ndarray, lo: float, hi: float, tol: float
+                    ) -> list[tuple[float, float, float]]:
+    """``(start, end, median ratio)`` of the windows of :data:`SHIFT_WINDOW` in [lo, hi]
+    (stepping half a window) over which the ratio holds within ±``tol`` of its median: a
+    gear engaged with the clutch closed (a slipping launch or a shift moves the ratio)."""
+    out = []
+    start = lo
+    while start + SHIFT_WINDOW <= hi:
+        sel = (t >= start) & (t < start + SHIFT_WINDOW) & np.isfinite(r)
+        if sel.sum() >= 3:
+            med = float(np.median(r[sel]))
+            if med > 0 and np.all(np.abs(r[sel] / med - 1.0) <= tol):
+                out.append((start, start + SHIFT_WINDOW, med))
+        start += SHIFT_WINDOW / 2
+    return out
+
+
 def _duration(t: np.ndarray, r: np.ndarray, tg: float, tol: float, lo: float, hi: float
               ) -> tuple[float, float, float]:
     """Duration, ratio-left and ratio-reached times of a shift at ``tg`` searched in
-    [lo, hi] (the neighbouring gear changes bound it)."""
+    [lo, hi] (the neighbouring gear changes bound it).
+
+    The old ratio is the last steady stretch before ``tg`` (not the search window's start,
+    which may fall in the slipping launch), the new one the first steady stretch after it;
+    the shift lasts from the ratio leaving the old (±``tol``) to its reaching the new.
+    """
     lo, hi = max(lo, tg - SHIFT_SEARCH), min(hi, tg + SHIFT_SEARCH)
-    before = (t >= lo) & (t < lo + SHIFT_WINDOW)
-    after = (t > hi - SHIFT_WINDOW) & (t <= hi)
-    if not (np.isfinite(r[before]).sum() >= 3 and np.isfinite(r[after]).sum() >= 3):
+    before = _steady_windows(t, r, lo, tg, tol)
+    after = _steady_windows(t, r, tg, hi, tol)
+    if not before or not after:
         return math.nan, math.nan, math.nan
-    r_old, r_new = float(np.nanmedian(r[before])), float(np.nanmedian(r[after]))
-    win = (t >= lo) & (t <= hi)
+    (_, old_end, r_old), (new_start, _, r_new) = before[-1], after[0]
+    if abs(r_new / r_old - 1.0) <= tol:
+        return math.nan, math.nan, math.nan          # the ratio did not change
+    win = (t >= old_end - SHIFT_WINDOW) & (t <= new_start + SHIFT_WINDOW)
     tw, rw = t[win], r[win]
     left = np.flatnonzero(~(np.abs(rw / r_old - 1.0) <= tol))
     if not left.size:
         return math.nan, math.nan, math.nan
     i0 = int(left[0])
     not_new = np.flatnonzero(~(np.abs(rw[i0:] / r_new - 1.0) <= tol))
-    if not not_new.size:
-        return math.nan, float(tw[i0]), math.nan
-    i1 = i0 + int(not_new[-1]) + 1
+    i1 = i0 + (int(not_new[-1]) + 1 if not_new.size else 0)
     if i1 >= tw.size:
         return math.nan, float(tw[i0]), math.nan
     return float(tw[i1] - tw[i0]), float(tw[i0]), float(tw[i1])

@@ -107,6 +107,10 @@ def _check_against_truth(out, truth):
         assert (got["from_gear"], got["to_gear"], got["kind"]) == \
             (want["from_gear"], want["to_gear"], want["kind"])
         assert got["time"] == pytest.approx(want["time"], abs=0.1)
+        # the speed ratio moves through the model's inertia phase and settles within the
+        # clamp (50 Hz quantised speeds, the driveline's shuffle after the clamp)
+        inertia = want["inertia_phase"][1] - want["inertia_phase"][0]
+        assert 0.8 * inertia <= got["duration"] <= inertia + 0.55, (got, want)
     return k
 
 

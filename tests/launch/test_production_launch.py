@@ -357,7 +357,7 @@ def test_production_map_names_dbc_signals_with_convertible_units():
     signals = {f"{m.name}.{s.name}": (m, s) for m in dbc.messages for s in m.signals}
     for quantity, name in cmap.channels.items():
         message, sig = signals[name]
-        assert si_conversion(sig.unit or "", name)[0] == QUANTITIES[quantity], quantity
+        assert si_conversion(sig.unit or "", name, quantity)[0] == QUANTITIES[quantity], quantity
         # TCM_Status arrives with 7 of its 8 bytes: what is mapped must fit in them
         if message.name == "TCM_Status":
             assert sig.start + sig.length <= 56, name
