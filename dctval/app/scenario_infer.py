@@ -164,6 +164,19 @@ def classify_gq0(gq0: float) -> str:
     return best
 
 
+def _away_from_shifts(rec: Recording, grid: np.ndarray, before: float, after: float
+                      ) -> np.ndarray:
+    """Mask of ``grid`` [s] outside [change − before, change + after] of every change of the
+    logged ``gear`` (all true without one)."""
+    keep = np.ones(grid.size, dtype=bool)
+    if rec.has_quantity("gear"):
+        g = rec.quantity("gear")
+        codes = np.round(g.values.astype(np.float64))
+        for tc in g.t[1:][codes[1:] != codes[:-1]]:
+            keep &= ~((grid > tc - before) & (grid < tc + after))
+    return keep
+
+
 def robust_variance(x: np.ndarray) -> float:
     """Variance from the median absolute deviation, (1.4826·MAD)² (unit of x squared).
 
@@ -203,8 +216,9 @@ def grade_from_balance(rec: Recording, launch: Any, params: Any, *, rate: float 
                        ) -> tuple[float, dict[str, Any]] | None:
     """Grade [1] from the driving-resistance balance after lock-up, or ``None``.
 
-    Needs ``engine_torque`` and ``vehicle_speed``, a lock-up, and 1 s of first-gear driving
-    after it (``gear`` is used when logged). ``params`` is a ``VehicleParams``.
+    Needs ``engine_torque`` and ``vehicle_speed``, a lock-up, and 0.6 s of driving after it
+    away from gear changes; each sample is balanced with its engaged gear's ratio and
+    inertias (``gear`` when logged, else 1st). ``params`` is a ``VehicleParams``.
     """
     from dctval.launch.jerk import lowpass_zero_phase
 
@@ -213,13 +227,6 @@ def grade_from_balance(rec: Recording, launch: Any, params: Any, *, rate: float 
         return None
     t_last = min(float(rec.quantity(q).t[-1]) for q in ("engine_torque", "vehicle_speed"))
     t0, t1 = launch.end + 0.3, t_last - 0.3
-    if rec.has_quantity("gear"):
-        # stop 1 s before the first upshift: its torque phase precedes the logged gear change,
-        # and the 1 Hz low-pass below smears it
-        gear = rec.quantity("gear")
-        later = np.flatnonzero((gear.t > t0) & (np.round(gear.values) > 1))
-        if later.size:
-            t1 = min(t1, float(gear.t[later[0]]) - 1.0)
     if t1 - t0 < 1.0:
         return None
     pad = 1.0
@@ -228,30 +235,48 @@ def grade_from_balance(rec: Recording, launch: Any, params: Any, *, rate: float 
     a = np.gradient(v, 1.0 / rate)
     k0, k1 = int(pad * rate), int(pad * rate) + int((t1 - t0) * rate) + 1
     te, v, a = te[k0:k1], v[k0:k1], a[k0:k1]
-    if rec.has_quantity("gear"):
-        first = np.round(_uniform(rec, "gear", t0, t1, rate))[: te.size] == 1
-        if first.sum() < rate:
-            return None
-        te, v, a = te[first], v[first], a[first]
     g, b, e = params.gears, params.body, params.engine
-    i_fd = g.final1.teeth_wheel / g.final1.teeth_pinion
-    ratio = g.first.teeth_wheel / g.first.teeth_pinion * i_fd
+    # per engaged gear: its mesh, the clutch / input shaft / output shaft it runs on, its
+    # final drive (1st and 3rd on clutch 1 and output shaft 1, 2nd on clutch 2 and shaft 2)
+    trains = {1: (g.first, 0, g.final1), 2: (g.second, 1, g.final2), 3: (g.third, 0, g.final1)}
     # the tyre force acts at the loaded radius (the unloaded one overstates the lever by ~6 %)
     r = params.tyre.radius - params.tyre.nominal_load / params.tyre.vertical_stiffness
     mass = params.total_mass
-    # every rotating inertia reflected to the wheels: engine side up to the first-gear pinion,
-    # output shaft 1, differential, wheels
-    j_engine = (e.inertia + params.dmf.primary_inertia + params.dmf.secondary_inertia
-                + params.clutch.disc_inertia[0] + g.input_inertia[0])
-    j_wheels = (j_engine * ratio**2 + g.output_inertia[0] * i_fd**2 + g.differential_inertia
-                + 4 * params.driveline.wheel_inertia)
-    m_eq = mass + j_wheels / r**2
+    gears = np.ones(te.size, dtype=int)
+    keep = np.ones(te.size, dtype=bool)
+    if rec.has_quantity("gear"):
+        gears = np.round(_uniform(rec, "gear", t0, t1, rate))[: te.size].astype(int)
+        # a shift's torque phase precedes the logged gear change, its clamp and the 1 Hz
+        # low-pass follow it: leave [change − 0.6 s, change + 0.5 s] out
+        keep &= _away_from_shifts(rec, t0 + np.arange(te.size) / rate, 0.6, 0.5)
+        keep &= np.isin(gears, list(trains))
+    if keep.sum() < 0.6 * rate:
+        return None
+    ratio = np.empty(te.size)
+    m_eq = np.empty(te.size)
+    for n, (mesh, k, final) in trains.items():
+        sel = gears == n
+        if not sel.any():
+            continue
+        i_fd = final.teeth_wheel / final.teeth_pinion
+        i_total = mesh.teeth_wheel / mesh.teeth_pinion * i_fd
+        # every rotating inertia reflected to the wheels: engine side up to the gear's
+        # pinion, its output shaft, the differential, the wheels
+        j_engine = (e.inertia + params.dmf.primary_inertia + params.dmf.secondary_inertia
+                    + params.clutch.disc_inertia[k] + g.input_inertia[k])
+        j_wheels = (j_engine * i_total**2 + g.output_inertia[k] * i_fd**2
+                    + g.differential_inertia + 4 * params.driveline.wheel_inertia)
+        ratio[sel] = i_total
+        m_eq[sel] = mass + j_wheels / r**2
+    te, v, a, ratio, m_eq = te[keep], v[keep], a[keep], ratio[keep], m_eq[keep]
     drag = 0.5 * b.air_density * b.drag_coefficient * b.frontal_area * v**2
     sin_alpha = (te * ratio / r - m_eq * a - drag) / (mass * G0) - b.rolling_resistance
     s_med = float(np.clip(np.median(sin_alpha), -1.0, 1.0))
     grade = math.tan(math.asin(s_med))
     return grade, {"balance_grade": grade, "balance_window": [t0, t1],
-                   "balance_ratio": ratio, "balance_equivalent_mass": m_eq}
+                   "balance_gears": sorted({int(n) for n in gears[keep]}),
+                   "balance_ratio": float(np.median(ratio)),
+                   "balance_equivalent_mass": float(np.median(m_eq))}
 
 
 def infer_scenario(rec: Recording, launches: list, *, rate: float = 200.0,
@@ -307,7 +332,7 @@ def infer_scenario(rec: Recording, launches: list, *, rate: float = 200.0,
             evidence.update(balance[1], grade=grade)
             w0, w1 = balance[1]["balance_window"]
             notes.append(f"grade {100 * grade:.1f} % inferred from the driving-resistance "
-                         f"balance (engine torque, vehicle speed, first gear) over "
+                         f"balance (engine torque, vehicle speed, engaged gear) over "
                          f"{w1 - w0:.1f} s after lock-up of launch 1 (the standstill read "
                          "≈0: the ramp begins ahead of the car, or the accelerometer does "
                          "not sense gravity)")
@@ -323,7 +348,12 @@ def infer_scenario(rec: Recording, launches: list, *, rate: float = 200.0,
             where = "launch 1 (no 1 s of driving after lock-up; reads rough)"
         az = _uniform(rec, "accel_z", w0, w1, rate)
         v = _uniform(rec, "vehicle_speed", w0, w1, rate)
-        var_drive = robust_variance(_bandpass(az, rate, ACCEL_BAND))
+        band = _bandpass(az, rate, ACCEL_BAND)
+        quiet = _away_from_shifts(rec, w0 + np.arange(band.size) / rate, 0.6, 1.0)
+        if quiet.sum() >= 0.5 * rate:    # a shift's own body motion is not road roughness
+            band, v = band[quiet], v[: band.size][quiet]
+            where += " away from gear changes"
+        var_drive = robust_variance(band)
         var_still = 0.0
         if s1 - s0 > 0.3:
             var_still = robust_variance(_bandpass(_uniform(rec, "accel_z", s0, s1, rate),

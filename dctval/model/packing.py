@@ -217,7 +217,7 @@ def pack(params, surface, road, replay=None, *, static: bool = False) -> ModelDa
     p[P_DMF_PHI1], p[P_DMF_PHI2] = d.stage_angles
     p[P_DMF_C] = d.damping
     p[P_DMF_TH], p[P_DMF_WH] = d.hysteresis_torque, d.hysteresis_speed
-    p[P_CL_GAMMA], p[P_CL_SREF] = cl.mu_slip_gradient, cl.mu_reference_slip
+    p[P_CL_GAMMA], p[P_CL_SREF] = cl.friction_slip_gradient, cl.friction_reference_slip
     p[P_HS_LASH] = dl.backlash
     p[P_MS_GAP], p[P_MS_K] = mo.end_stop_gap, mo.end_stop_stiffness
     p[P_CL_MUK], p[P_CL_MUS] = cl.mu_kinetic, cl.mu_static

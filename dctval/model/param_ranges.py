@@ -193,10 +193,10 @@ RANGES: dict[str, Range | tuple[Range, ...]] = {
                                    "(0: none)"),
     "dmf.hysteresis_speed": Range(1e-3, 100.0, "rad/s", "tanh width of the friction "
                                   "reversal; 0 divides by zero"),
-    "clutch.mu_slip_gradient": Range(-0.5, 0.5, "1", "μ changes by a few % per reference "
-                                     "slip; beyond ±50 % the lining is not a clutch"),
-    "clutch.mu_reference_slip": Range(0.1, 1000.0, "rad/s", "the slip where mu_kinetic holds; "
-                                      "0 divides by zero"),
+    "clutch.friction_slip_gradient": Range(-0.5, 0.5, "1", "μ changes by a few % per "
+                                           "reference slip; beyond ±50 % no lining"),
+    "clutch.friction_reference_slip": Range(0.1, 1000.0, "rad/s", "the slip where "
+                                            "mu_kinetic holds; 0 divides by zero"),
     "driveline.backlash": Range(0.0, 0.2, "rad", "a few mrad per side; 0.2 rad is a broken "
                                 "spline"),
     "mounts.end_stop_gap": Range(1e-4, 0.1, "m", "snubber clearance, mm to a few cm"),

@@ -143,11 +143,11 @@ class ClutchParams:
         Pressure that just overcomes the release springs [Pa].
     disc_inertia
         (clutch 1, clutch 2) disc (slave) inertias [kg·m²].
-    mu_slip_gradient
-        Relative change of the kinetic friction coefficient per ``mu_reference_slip`` of slip
-        speed [1] (:func:`~dctval.model.clutch.friction_coefficient`; < 0 is the root of
-        judder).
-    mu_reference_slip
+    friction_slip_gradient
+        Relative change of the kinetic friction coefficient per ``friction_reference_slip``
+        of slip speed [1] (:func:`~dctval.model.clutch.friction_coefficient`; < 0 is the root
+        of judder).
+    friction_reference_slip
         Slip speed at which ``mu_kinetic`` holds [rad/s].
     """
 
@@ -160,10 +160,10 @@ class ClutchParams:
     actuator_area: float
     kiss_pressure: float
     disc_inertia: tuple[float, ...]
-    mu_slip_gradient: float
-    mu_reference_slip: float
+    friction_slip_gradient: float
+    friction_reference_slip: float
 
-    _signed: ClassVar[tuple[str, ...]] = ("mu_slip_gradient",)
+    _signed: ClassVar[tuple[str, ...]] = ("friction_slip_gradient",)
 
     @property
     def effective_radius(self) -> float:

@@ -61,7 +61,7 @@ def _torque_ripple(rec) -> float:
 
 def test_falling_clutch_mu_makes_the_launch_judder():
     stable = simulate("flat", FIRST, duration=1.8)
-    falling = replace(FIRST, clutch=replace(FIRST.clutch, mu_slip_gradient=-0.8))
+    falling = replace(FIRST, clutch=replace(FIRST.clutch, friction_slip_gradient=-0.8))
     judder = simulate("flat", falling, duration=1.8)
     # a falling μ is a negative damping c = T γ/(μ Δω_ref) ≈ −1.4 N·m·s/rad on the slipping
     # driveline: the clutch torque rings (measured 2.9 vs 1.3 N·m RMS)

@@ -4,6 +4,8 @@ code with something other than itself)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from dctval.model.assembly import pack
@@ -16,8 +18,19 @@ from dctval.model.simulate import initial_mode, resolve, simulate_states, static
 SPAN = 0.45
 
 
+def _smooth_params():
+    """The preset without its non-smooth elements (driveline backlash, DMF friction, mount
+    end stops): a kink in the right-hand side caps any integrator's order, so the order and
+    accuracy of RK4 are measured on the smooth model; the kinks have their own tests."""
+    p = load_params()
+    return dataclasses.replace(
+        p, driveline=dataclasses.replace(p.driveline, backlash=0.0),
+        dmf=dataclasses.replace(p.dmf, hysteresis_torque=0.0),
+        mounts=dataclasses.replace(p.mounts, end_stop_stiffness=0.0))
+
+
 def _dop853(span: float) -> tuple[np.ndarray, np.ndarray]:
-    params = load_params()
+    params = _smooth_params()
     sc = resolve("flat", None)
     road = sc.road(length=100.0)
     data = pack(params, sc.surface_params, road)
@@ -39,20 +52,22 @@ def _speed_error(y: np.ndarray, y_ref: np.ndarray) -> float:
 
 def test_rk4_matches_dop853_through_the_tip_in():
     t_ref, y_ref = _dop853(SPAN)
-    t, y, _, _, _ = simulate_states("flat", duration=SPAN)
+    t, y, _, _, _ = simulate_states("flat", _smooth_params(), duration=SPAN)
     n = min(len(t), len(t_ref))
     np.testing.assert_allclose(t[:n], t_ref[:n], atol=1e-12)
-    # measured 5e-6 rad/s on speeds of ~90 rad/s at the default step (1.25e-4 s); a wrong RK4
-    # stage (its 4th at t + h/2) gives ~1e-3
+    # measured 1.1e-6 rad/s on speeds of ~90 rad/s at the default step (1.25e-4 s); a wrong
+    # RK4 stage (its 4th at t + h/2) gives ~1e-3
     assert _speed_error(y, y_ref) / np.max(np.abs(_speeds(y_ref[:n]))) < 1e-6
 
 
 def test_rk4_error_falls_with_the_fourth_power_of_the_step():
     """At idle (smooth: no lock-up or brake-release events) halving the step divides the
-    error by 2⁴ = 16 (measured 15.2); with the tip-in's mode switches in the span the order
-    drops to about 3, as event location by step bisection allows."""
+    error by 2⁴ = 16 (measured 14.1 between 1e-4 and 2e-4 s, both inside RK4's stability
+    limit); with the tip-in's mode switches in the span the order drops, as event location
+    by step bisection allows."""
     span = 0.25
     _, y_ref = _dop853(span)
-    errors = [_speed_error(simulate_states("flat", duration=span, step=h)[1], y_ref)
-              for h in (1.25e-4, 2.5e-4)]
+    params = _smooth_params()
+    errors = [_speed_error(simulate_states("flat", params, duration=span, step=h)[1], y_ref)
+              for h in (1e-4, 2e-4)]
     assert 10.0 < errors[1] / errors[0] < 24.0, errors

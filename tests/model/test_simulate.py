@@ -105,8 +105,8 @@ def test_reported_torques_are_what_ecu_and_tcu_report(flat):
     # slip) × μ(slip)/μ_k, the facing's friction over slip speed; locked: capacity above need
     cl = load_params().clutch
     slip = flat["slip_speed"].values[slipping]
-    mu = cl.mu_kinetic * np.clip(1.0 + cl.mu_slip_gradient * (np.abs(slip)
-                                                               / cl.mu_reference_slip - 1.0),
+    mu = cl.mu_kinetic * np.clip(1.0 + cl.friction_slip_gradient * (np.abs(slip)
+                                                               / cl.friction_reference_slip - 1.0),
                                  0.5, 1.5)
     np.testing.assert_allclose(sent[slipping], cap[slipping] * mu / cl.mu_kinetic, rtol=1e-9)
     assert not np.allclose(sent[slipping], cap[slipping], rtol=1e-3)   # μ does vary
