@@ -34,6 +34,16 @@ READER_WARNINGS = {
     "parse_errors": "reading stopped early: {message}",
     "gzip_errors": "{message}; the {frames} frames before the break are kept",
     "garbage_lines": "{n} unparsable line(s) skipped{lines}",
+    "bad_timestamps": "{n} frame(s) with a NaN or infinite time dropped",
+    "bad_fields": "{n} frame(s) with an out-of-range id, channel or DLC dropped",
+    "unterminated_block": "the file ends inside a trigger block (no 'End TriggerBlock'): "
+                          "probably cut off after this line",
+    "library_warnings": "{n} warning(s) from the format library while reading: {message}",
+    "bogus_object_types": "{n} object(s) of a type no BLF version defines skipped",
+    "oversized_objects": "{n} object(s) declaring an impossible size skipped (resynced on the "
+                         "next object)",
+    "oversized_containers": "{n} container(s) inflating beyond the per-container cap skipped",
+    "container_size_mismatch": "{n} container(s) whose data differs from their declared size",
     "negative_timestamps": "{n} line(s) with a negative time (kept)",
     "timestamps_backwards": "{n} timestamp(s) go backwards (kept in file order)",
     "no_start_date": "no date line: timestamps are relative, not absolute",
@@ -56,6 +66,32 @@ def _line_numbers(problems: list, limit: int = 8) -> str:
     return " (lines " + ", ".join(lines[:limit]) + more + ")"
 
 
+def reader_warnings(path: str, read_counts: dict[str, int],
+                    first: dict[str, tuple[str, str]], problems: list,
+                    frames: int | None = None) -> list[str]:
+    """One line per kind of loss a reader counted (:data:`READER_WARNINGS`).
+
+    Parameters
+    ----------
+    path
+        The file, for the start of each line.
+    read_counts, first, problems
+        A :class:`~dctval.io.frames.ReadReport`'s ``counts``, ``first`` and ``problems``.
+    frames
+        Frames read, for the messages that say what was kept.
+    """
+    out = []
+    for name, text in READER_WARNINGS.items():
+        n = read_counts.get(name, 0)
+        if not n:
+            continue
+        position, message = first.get(name, (None, ""))
+        where = f"{path}:{position}" if position else path
+        out.append(f"{where}: " + text.format(n=n, message=message, frames=frames,
+                                              lines=_line_numbers(problems)))
+    return out
+
+
 def data_warnings(rec: Recording) -> list[str]:
     """One line per kind of data loss or doubt in a decoded Recording.
 
@@ -68,18 +104,8 @@ def data_warnings(rec: Recording) -> list[str]:
     c = md.counts
     extra = md.extra
     path = md.source_file or "<frames>"
-    read_counts = extra.get("read_counts", {})
-    first = extra.get("read_first", {})
-    problems = extra.get("read_problems", [])
-    out = []
-    for name, text in READER_WARNINGS.items():
-        n = read_counts.get(name, 0)
-        if not n:
-            continue
-        position, message = first.get(name, (None, ""))
-        where = f"{path}:{position}" if position else path
-        out.append(f"{where}: " + text.format(n=n, message=message, frames=c.get("frames_read"),
-                                              lines=_line_numbers(problems)))
+    out = reader_warnings(path, extra.get("read_counts", {}), extra.get("read_first", {}),
+                          extra.get("read_problems", []), c.get("frames_read"))
     data_frames = (c.get("frames_read", 0) - c.get("error_frames", 0)
                    - c.get("remote_frames", 0) - c.get("other_channel", 0))
     unknown = c.get("unknown_id", 0)

@@ -8,12 +8,17 @@ readers in :mod:`dctval.io.text_formats` for the rows they parse).
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import gzip
+import logging
+import math
 import os
 import sqlite3
 import struct
+import sys
 import zlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -41,15 +46,56 @@ PARSE_ERRORS: tuple[type[BaseException], ...] = (
 
 
 def parse_errors(fmt: str) -> tuple[type[BaseException], ...]:
-    """:data:`PARSE_ERRORS` plus the parse error of the library behind ``fmt`` (asammdf's
-    ``MdfException`` for MF4)."""
+    """The errors that mean "this file is damaged" for the library behind ``fmt``.
+
+    :data:`PARSE_ERRORS` for python-can's own readers. For MF4, every ``Exception``:
+    asammdf raises whatever its parser meets on a damaged file (``MdfException``, isal's
+    ``IsalError`` and zlib errors from compressed blocks, ``OverflowError``, ``TypeError``,
+    ``AttributeError``, ``MemoryError`` for an absurd block size …), and none of them is a
+    bug of ours: each becomes an :class:`InputError` naming the file.
+    """
     if fmt == "mf4":
-        try:
-            from asammdf.blocks.utils import MdfException
-        except ImportError:
-            return PARSE_ERRORS
-        return (*PARSE_ERRORS, MdfException)
+        return (Exception,)
     return PARSE_ERRORS
+
+
+class _LibraryNoise(logging.Handler):
+    """Counts what a library logs at WARNING or above while it reads a file."""
+
+    def __init__(self, report: ReadReport) -> None:
+        super().__init__(logging.WARNING)
+        self.report = report
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            text = record.getMessage().strip().splitlines()[0][:160]
+        except Exception:  # a message that cannot be formatted is still a warning
+            text = str(record.msg)[:160]
+        self.report.problem(record.name, text, "library_warnings")
+
+
+@contextlib.contextmanager
+def quiet_library(report: ReadReport, logger: str = "asammdf") -> Iterator[None]:
+    """Turn a library's warnings into counts and swallow its ``__del__`` tracebacks.
+
+    asammdf logs damaged blocks as warnings and, when opening a file fails half-way, prints
+    a traceback from ``MDF4.__del__`` on stderr: the warnings are counted as
+    ``library_warnings`` (a data warning), the destructor noise is collected here and dropped.
+    """
+    log = logging.getLogger(logger)
+    handler = _LibraryNoise(report)
+    propagate = log.propagate
+    log.addHandler(handler)
+    log.propagate = False
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None
+    try:
+        yield
+    finally:
+        gc.collect()  # run the destructors of half-built objects while the hook is quiet
+        sys.unraisablehook = hook
+        log.removeHandler(handler)
+        log.propagate = propagate
 
 
 class FrameBuilder:
@@ -97,14 +143,51 @@ class FrameBuilder:
                                 f"{self._channel_names[name]}", "channel_names")
         return self._channel_names[name]
 
-    def add(self, msg: can.Message) -> bool:
-        """Append one message's fields; true when that completed a chunk."""
+    def _reject(self, position: str | None, message: str, count_as: str) -> bool:
+        self.report.problem(position or f"frame {len(self)}", message, count_as)
+        return False
+
+    def valid(self, msg: can.Message, position: str | None = None) -> bool:
+        """Whether ``msg``'s fields fit the table's columns; a misfit is counted as a loss.
+
+        A frame is dropped (and counted, with ``position``) when its time is NaN or infinite
+        (``bad_timestamps``), or its id (29 bits), channel (int32) or DLC (0…255) is out of
+        range (``bad_fields``): one damaged line never aborts the whole file.
+        """
+        ts = msg.timestamp
+        if not isinstance(ts, (int, float)) or not math.isfinite(ts):
+            return self._reject(position, f"time {ts!r} is not a finite number: frame dropped",
+                                "bad_timestamps")
+        if not 0 <= msg.arbitration_id < 1 << 29:
+            return self._reject(position, f"id 0x{msg.arbitration_id:X} does not fit 29 bits: "
+                                "frame dropped", "bad_fields")
+        if not 0 <= msg.dlc <= 255:
+            return self._reject(position, f"DLC {msg.dlc} out of range: frame dropped",
+                                "bad_fields")
+        channel = msg.channel
+        if isinstance(channel, int) and not -1 <= channel < 1 << 31:
+            return self._reject(position, f"channel {channel} out of range: frame dropped",
+                                "bad_fields")
+        if isinstance(channel, str):
+            number = channel2int(channel)
+            if number is not None and not -1 <= number < 1 << 31:
+                return self._reject(position, f"channel {channel!r} out of range: frame "
+                                    "dropped", "bad_fields")
+        return True
+
+    def add(self, msg: can.Message, position: str | None = None) -> bool:
+        """Append one message's fields; true when that completed a chunk.
+
+        A message whose fields do not fit (see :meth:`valid`) is counted, not added.
+        """
+        if not self.valid(msg, position):
+            return False
         i = len(self._ts)
-        self._ts.append(msg.timestamp)
+        self._ts.append(float(msg.timestamp))
         self._ch.append(self.channel_number(msg.channel))
         self._id.append(msg.arbitration_id)
-        self._flags.append(msg.is_extended_id | (msg.is_fd << 1) | (msg.is_remote_frame << 2)
-                           | (msg.is_error_frame << 3))
+        self._flags.append(bool(msg.is_extended_id) | (bool(msg.is_fd) << 1)
+                           | (bool(msg.is_remote_frame) << 2) | (bool(msg.is_error_frame) << 3))
         payload = msg.data or b""
         n = len(payload)
         if n > MAX_DATA or msg.dlc > MAX_DATA:
@@ -211,6 +294,12 @@ def read_with_logreader(path: str | os.PathLike[str], fmt: str, *,
     """
     path = Path(path)
     report = ReadReport(path=str(path), format=fmt)
+    with quiet_library(report) if fmt == "mf4" else contextlib.nullcontext():
+        return _read_generic(path, fmt, report, progress)
+
+
+def _read_generic(path: Path, fmt: str, report: ReadReport,
+                  progress: bool | None) -> FrameTable:
     builder = FrameBuilder(report)
     bar = Progress(path.stat().st_size, f"read {fmt}", enabled=progress)
     errors = parse_errors(fmt)
@@ -219,7 +308,7 @@ def read_with_logreader(path: str | os.PathLike[str], fmt: str, *,
     except NotImplementedError as exc:  # MF4Reader without asammdf
         raise InputError(path, f"cannot read {fmt}: {exc} (pip install 'dctval[mf4]')") from None
     except errors as exc:
-        raise InputError(path, f"not a valid {fmt} file: {exc}") from None
+        raise InputError(path, f"not a valid {fmt} file: {_one_line(exc)}") from None
     last = 0
     try:
         for msg in reader:
@@ -230,11 +319,30 @@ def read_with_logreader(path: str | os.PathLike[str], fmt: str, *,
                     last = pos
     except errors as exc:
         n = len(builder)
-        if n == 0:
-            raise InputError(path, f"not a valid {fmt} file: {exc}", "frame 0") from None
-        report.problem(f"frame {n}", f"reading stopped: {exc}", "parse_errors")
+        if n == 0 and not report.counts:
+            raise InputError(path, f"not a valid {fmt} file: {_one_line(exc)}",
+                             "frame 0") from None
+        report.problem(f"frame {n}", f"reading stopped: {_one_line(exc)}", "parse_errors")
     finally:
-        reader.stop()
+        with contextlib.suppress(*errors):
+            reader.stop()
         bar.update(max(0.0, bar.total - bar.done))
         bar.close()
-    return builder.finish()
+    table = builder.finish()
+    if len(table) == 0:
+        raise nothing_read(path, report)
+    return table
+
+
+def _one_line(exc: BaseException) -> str:
+    """An exception as one line: its type when the message is empty, the first line else."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0][:200]}" if text else type(exc).__name__
+
+
+def nothing_read(path: str | os.PathLike[str], report: ReadReport) -> InputError:
+    """The error for a log without a single frame, naming the first problem found."""
+    if not report.problems:
+        return InputError(path, "no CAN frames in file")
+    position, first = report.problems[0]
+    return InputError(path, f"no CAN frames in file: {first}", position)

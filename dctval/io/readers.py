@@ -11,8 +11,8 @@ suffix         reader
 ``.blf``       :func:`dctval.io.blf.read_blf` -- vectorised, python-can-exact, counts the rest
 ``.asc``       :func:`dctval.io.text_formats.read_asc` -- absolute timestamps from the header
 ``.log``       :func:`dctval.io.text_formats.read_candump` -- garbage lines counted
-``.trc``       python-can ``TRCReader`` through :func:`dctval.io.logreader.read_with_logreader`
-``.csv``       python-can ``CSVReader`` (chunked, as above)
+``.trc``       :func:`dctval.io.text_formats.read_trc` -- unparsable lines counted
+``.csv``       python-can ``CSVReader`` through :func:`dctval.io.logreader.read_with_logreader`
 ``.db``        python-can ``SqliteReader`` (chunked)
 ``.mf4``       python-can ``MF4Reader`` (needs asammdf: ``pip install 'dctval[mf4]'``)
 =============  ==============================================================================
@@ -55,6 +55,12 @@ def _candump(path: Path, *, progress: bool | None = None) -> FrameTable:
     return read_candump(path, progress=progress)
 
 
+def _trc(path: Path, *, progress: bool | None = None) -> FrameTable:
+    from dctval.io.text_formats import read_trc
+
+    return read_trc(path, progress=progress)
+
+
 def _generic(path: Path, *, fmt: str, progress: bool | None = None) -> FrameTable:
     from dctval.io.logreader import read_with_logreader
 
@@ -66,7 +72,7 @@ FRAME_READERS: dict[str, FrameReader] = {
     ".blf": _blf,
     ".asc": _asc,
     ".log": _candump,
-    ".trc": partial(_generic, fmt="trc"),
+    ".trc": _trc,
     ".csv": partial(_generic, fmt="csv"),
     ".db": partial(_generic, fmt="db"),
     ".mf4": partial(_generic, fmt="mf4"),

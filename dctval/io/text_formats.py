@@ -1,8 +1,11 @@
-"""Line-oriented logs: Vector ASC (``.asc``, ``.asc.gz``) and SocketCAN candump (``.log``).
+"""Line-oriented logs: Vector ASC (``.asc``), SocketCAN candump (``.log``), PEAK TRC (``.trc``).
 
-Both are parsed line by line with python-can's own parsing code, but unlike python-can a line
-that cannot be parsed does not stop (candump) or vanish (ASC): it is counted as
-``garbage_lines`` with its line number and reading goes on.
+All are parsed line by line with python-can's own parsing code, but unlike python-can a line
+that cannot be parsed does not stop (candump) or vanish (ASC, TRC): it is counted as
+``garbage_lines`` with its line number and reading goes on. A line whose fields parse but do
+not fit (a NaN or infinite time, an id beyond 29 bits, a channel beyond int32, a DLC beyond
+255) is dropped and counted too (``bad_timestamps``, ``bad_fields``), never an error for the
+whole file.
 
 ASC specifics
 -------------
@@ -16,6 +19,18 @@ ASC specifics
 * Lines with a negative time are kept and counted (python-can drops them, issue #1595).
 * Event lines that are not CAN frames (statistics, chip status, J1939 …) are counted as
   ``events_skipped``; the ``Start of measurement`` marker is not an event and is not counted.
+* A file that ends inside a trigger block (``Begin Triggerblock`` without its
+  ``End TriggerBlock``) was most likely cut off at a line boundary: counted as
+  ``unterminated_block`` (a data warning) with the last line's number.
+
+TRC specifics
+-------------
+* The header (``;$FILEVERSION``, ``;$STARTTIME``, ``;$COLUMNS``) is read by python-can's
+  ``TRCReader``; each later line is parsed with its column parser.
+* Lines of the non-frame record types PEAK writes (status ``ST``, error counter ``EC``,
+  error frame ``ER``, event ``EV``, v1 ``Warng`` / ``Error``, the v1.0 bus-info id
+  ``FFFFFFFF``) are counted as ``events_skipped``; any other unparsable line is a
+  ``garbage_lines`` loss with its line number (python-can drops those without a count).
 """
 
 from __future__ import annotations
@@ -31,11 +46,12 @@ from typing import Any, TextIO
 
 from can.io.asc import ASCReader
 from can.io.canutils import CanutilsLogReader
+from can.io.trc import TRCFileVersion, TRCReader
 
 from dctval.core.errors import InputError
 from dctval.core.progress import Progress
 from dctval.io.frames import FrameTable, ReadReport
-from dctval.io.logreader import FrameBuilder
+from dctval.io.logreader import FrameBuilder, nothing_read
 
 _DATE = re.compile(r"date\s+\w+\s+(?P<date>.+)", re.IGNORECASE)
 _BASE = re.compile(r"base\s+(?P<base>hex|dec)(?:\s+timestamps\s+(?P<ts>absolute|relative))?",
@@ -106,9 +122,7 @@ def _finish(builder: FrameBuilder, path: Path) -> FrameTable:
     if len(table) == 0:
         garbage = report.counts.get("garbage_lines", 0)
         if not garbage:
-            position, first = report.first.get("gzip_errors", (None, ""))
-            raise InputError(path, "no CAN frames in file" + (f": {first}" if first else ""),
-                             position)
+            raise nothing_read(path, report)
         position, first = next((pm for pm in report.problems if pm[1].startswith("unparsable")),
                                report.problems[0])
         raise InputError(path, f"no CAN frames in file: {garbage} unparsable lines, the first: "
@@ -140,6 +154,7 @@ def read_asc(path: str | os.PathLike[str], *, progress: bool | None = None) -> F
     relative_steps = False
     last_time = 0.0
     seen_event = False
+    in_block = False  # inside Begin Triggerblock … End TriggerBlock
     bar = Progress(path.stat().st_size, "read ASC", enabled=progress)
     with _open_text(path) as f:
         lines = _CountingLines(f)
@@ -151,6 +166,11 @@ def read_asc(path: str | os.PathLike[str], *, progress: bool | None = None) -> F
                 continue
             event = _EVENT.match(line)
             if event is None:
+                low = line.lower()
+                if low.startswith("begin triggerblock"):
+                    in_block = True
+                elif low.startswith("end triggerblock"):
+                    in_block = False
                 start, relative_steps, ok = _asc_header_line(
                     line, parser, start, relative_steps, seen_event, report, lines.lineno)
                 if not ok:
@@ -181,9 +201,13 @@ def read_asc(path: str | os.PathLike[str], *, progress: bool | None = None) -> F
             except (ValueError, IndexError) as exc:
                 _garbage(report, lines.lineno, line, f" ({exc})")
                 continue
-            builder.add(msg)
+            builder.add(msg, f"line {lines.lineno}")
         bar.update(lines.chars - bar.done)
         _report_stream_error(lines, report)
+        if in_block and lines.stream_error is None:
+            report.problem(f"line {lines.lineno}", "the file ends inside a trigger block "
+                           "(no 'End TriggerBlock' line): it was probably cut off",
+                           "unterminated_block")
     bar.close()
     if start is None:
         report.problem("header", "no date line: timestamps are relative", "no_start_date")
@@ -255,7 +279,7 @@ def read_candump(path: str | os.PathLike[str], *, progress: bool | None = None) 
             reader = CanutilsLogReader(lines)
             try:
                 for msg in reader:
-                    builder.add(msg)
+                    builder.add(msg, f"line {lines.lineno}")
                     if lines.lineno % 65536 == 0:
                         bar.update(lines.chars - bar.done)
                 break
@@ -265,3 +289,82 @@ def read_candump(path: str | os.PathLike[str], *, progress: bool | None = None) 
         _report_stream_error(lines, report)
     bar.close()
     return _finish(builder, path)
+
+
+#: TRC record types that are not frames (PEAK's status, error counter, error frame, event
+#: records; the v1.x warning and error lines).
+TRC_EVENT_TYPES = frozenset({"ST", "EC", "ER", "EV", "Warng", "Error"})
+
+
+def read_trc(path: str | os.PathLike[str], *, progress: bool | None = None) -> FrameTable:
+    """Read a PEAK PCAN-View / PCAN-Explorer TRC log (versions 1.0 to 2.1).
+
+    Parameters
+    ----------
+    path
+        ``.trc`` or ``.trc.gz`` file.
+    progress
+        Show a progress bar (default: only when stderr is a terminal).
+
+    Returns
+    -------
+    FrameTable
+        Frames as python-can's ``TRCReader`` yields them (``timestamp`` [s] POSIX from the
+        ``;$STARTTIME`` header plus the line's offset); every line that is neither a frame
+        nor a known non-frame record is counted in ``garbage_lines`` with its number.
+
+    Raises
+    ------
+    InputError
+        A broken header, or no line of the file is a CAN frame.
+    """
+    path = Path(path)
+    report = ReadReport(path=str(path), format="trc")
+    builder = FrameBuilder(report)
+    bar = Progress(path.stat().st_size, "read TRC", enabled=progress)
+    with _open_text(path) as f:
+        lines = _CountingLines(f)
+        parser = TRCReader(lines)
+        try:
+            first = parser._extract_header()
+        except (ValueError, IndexError, NotImplementedError) as exc:
+            raise InputError(path, f"not a valid TRC header: {exc}",
+                             f"line {lines.lineno}") from None
+        pending = [first] if first else []
+        for raw in _chain(pending, lines):
+            if lines.lineno % 65536 == 0:
+                bar.update(lines.chars - bar.done)
+            line = raw.strip()
+            if not line or line.startswith(";"):
+                continue
+            try:
+                cols = tuple(line.split(maxsplit=parser._num_columns))
+                msg = parser._parse_cols(cols)
+            except (ValueError, IndexError, KeyError) as exc:
+                _garbage(report, lines.lineno, line, f" ({type(exc).__name__}: {exc})")
+                continue
+            if msg is None:
+                if _trc_record_type(parser, cols) in TRC_EVENT_TYPES or "FFFFFFFF" in cols[:3]:
+                    report.count("events_skipped")
+                else:
+                    _garbage(report, lines.lineno, line, " (unknown record type)")
+                continue
+            builder.add(msg, f"line {lines.lineno}")
+        bar.update(lines.chars - bar.done)
+        _report_stream_error(lines, report)
+    bar.close()
+    return _finish(builder, path)
+
+
+def _chain(first: list[str], rest: Iterator[str]) -> Iterator[str]:
+    yield from first
+    yield from rest
+
+
+def _trc_record_type(parser: TRCReader, cols: tuple[str, ...]) -> str:
+    """The record-type column of a TRC line (``DT``, ``Rx``, ``ST`` …), or ""."""
+    if "T" in parser.columns:
+        index = parser.columns["T"]
+    else:  # v1.1: "1) 1.2 Rx 0300 …"; v1.3: "1) 1.2 1 Rx 0300 …"
+        index = 3 if parser.file_version == TRCFileVersion.V1_3 else 2
+    return cols[index] if index < len(cols) else ""
