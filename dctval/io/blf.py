@@ -17,9 +17,29 @@ Two deliberate differences from python-can, both counted: a classic frame whose 
 above 8 gets ``dlc = 8`` (the bytes that exist; python-can keeps the raw DLC with 8 data bytes),
 and an FD frame claiming more than 64 valid bytes is clipped to 64.
 
+Damage never costs more memory than the bytes that are there, nor the rest of the file:
+
+* a container inflates to at most :data:`MAX_CONTAINER` bytes (Vector and python-can write
+  128 KiB); one that holds more is skipped and counted (``oversized_containers``, its offset),
+  and one whose data differs from its declared size is counted (``container_size_mismatch``);
+* the output columns are sized from the compressed bytes present (at most
+  :data:`EXPANSION` × their size, never from the declared sizes) and grow as frames arrive;
+* containers are inflated at most :data:`READ_AHEAD` and :data:`READ_AHEAD_BYTES` ahead;
+* an object declaring an impossible size is passed over and parsing resynchronises on the
+  next ``b"LOBJ"`` (``oversized_objects``, see :func:`~dctval.io.blf_objects.parse_objects`),
+  as does a top-level container whose size runs past the next container;
+* objects that are not CAN frames are counted per type (``objects_skipped.<TYPE>``). The
+  metadata a CAN logger writes (:data:`METADATA_TYPES`: ``APP_TEXT``, ``GLOBAL_MARKER``,
+  ``CAN_STATISTIC``, driver errors, triggers, comments …) are counted without a warning, so a
+  genuine log passes ``--fail-on-warning``. Everything else is a data warning: a type no BLF
+  version defines (``bogus_object_types``), the logger's own "data lost" / overrun markers
+  (``logger_data_lost``), and objects of other buses (LIN, FlexRay, MOST, Ethernet …:
+  ``other_bus_objects``), since a corrupt type field turns a CAN frame into one of those
+  and the frame would be lost without a word.
+
 Speed: the file is memory-mapped, containers are decompressed by a small thread pool (zlib
 releases the GIL) while the compiled :func:`~dctval.io.blf_objects.parse_objects` fills the
-output columns, which are allocated once from the containers' declared uncompressed sizes.
+output columns.
 """
 
 from __future__ import annotations
@@ -59,8 +79,27 @@ MIN_FRAME_OBJECT = 48
 #: Bytes of the next payload spliced onto an object that spans two containers, beyond the
 #: object's declared size (room for the largest fixed part python-can unpacks) [bytes].
 SPLICE_BYTES = 256
-#: Containers decompressed ahead of the parser.
-READ_AHEAD = 48
+#: Containers decompressed ahead of the parser (at most).
+READ_AHEAD = 16
+#: Decompressed bytes (declared, each capped at MAX_CONTAINER) in flight at most [bytes].
+READ_AHEAD_BYTES = 32 << 20
+#: Largest decompressed container accepted [bytes]; writers use 128 KiB.
+MAX_CONTAINER = 8 << 20
+#: Expected inflation of a container's compressed bytes, for the first size of the output
+#: columns (CAN traffic deflates 3-6×; the columns grow when a file holds more).
+EXPANSION = 8
+
+#: Object types Vector's ``binlog_objects.h`` defines (1…128, plus 129-131 of newer
+#: versions), less its reserved / unassigned numbers.
+DEFINED_OBJECT_TYPES = frozenset(range(1, 132)) - {26, 27, 28, 52, 53, 108, 115, 116, 117}
+#: Metadata a CAN logger writes besides frames, counted without a warning: CAN_STATISTIC,
+#: APP_TRIGGER, ENV_INTEGER/DOUBLE/STRING/DATA, CAN_DRIVER_ERROR, CAN_DRIVER_SYNC, GPS_EVENT,
+#: REALTIMECLOCK, APP_TEXT, SYS_VARIABLE, CAN_DRIVER_ERROR_EXT, EVENT_COMMENT, GLOBAL_MARKER,
+#: TEST_STRUCTURE, WATER_MARK_EVENT, TRIGGER_CONDITION (numbers of ``binlog_objects.h``).
+METADATA_TYPES = frozenset({4, 5, 6, 7, 8, 9, 31, 44, 46, 51, 65, 72, 74, 92, 96, 118, 127,
+                            128})
+#: The logger's own markers of lost data: OVERRUN_ERROR, DATA_LOST_BEGIN, DATA_LOST_END.
+DATA_LOST_TYPES = frozenset({91, 125, 126})
 
 
 @dataclass
@@ -182,25 +221,33 @@ def parse_blf(
         report.problem(f"byte {size}", f"file truncated: {lost} bytes missing", "bytes_lost",
                        lost)
 
-    capacity = sum(c.size if c.method == ZLIB_DEFLATE else c.end - c.start
-                   for c in containers) // MIN_FRAME_OBJECT + 16
+    capacity = sum(_expected_size(c) for c in containers) // MIN_FRAME_OBJECT + 16
     table = FrameTable.empty(capacity, report)
     filler = _Filler(table, start_timestamp)
     bar = Progress(size, "read BLF", enabled=progress)
     with ThreadPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1))) as pool:
-        pending: deque[tuple[Container, Future[bytes | None]]] = deque()
+        pending: deque[tuple[Container, Future[tuple[bytes | None, str]]]] = deque()
         queue = iter(containers)
+        in_flight = 0
         while True:
-            while len(pending) < READ_AHEAD:
+            while len(pending) < READ_AHEAD and (not pending or in_flight < READ_AHEAD_BYTES):
                 c = next(queue, None)
                 if c is None:
                     break
                 pending.append((c, pool.submit(_inflate, content, c)))
+                in_flight += _in_flight_size(c)
             if not pending:
                 break
             c, future = pending.popleft()
-            payload = future.result()
+            in_flight -= _in_flight_size(c)
+            payload, status = future.result()
             bar.update(c.end - c.offset)
+            if status == "oversized":
+                report.problem(f"byte {c.offset}", f"container inflates beyond "
+                               f"{MAX_CONTAINER >> 20} MiB (declares {c.size} bytes): skipped",
+                               "oversized_containers")
+                filler.break_stream(f"byte {c.offset}")
+                continue
             if payload is None:
                 if c.method in (NO_COMPRESSION, ZLIB_DEFLATE):
                     report.problem(f"byte {c.offset}", "corrupt zlib container skipped "
@@ -215,15 +262,24 @@ def parse_blf(
                 continue
             if c.truncated:
                 report.count("truncated_containers")
-            resyncs, skipped = filler.stats[obj.ST_RESYNCS], filler.stats[obj.ST_SKIPPED_BYTES]
+            elif status == "short" or (c.method == ZLIB_DEFLATE and len(payload) != c.size):
+                report.problem(f"byte {c.offset}", f"container holds {len(payload)} bytes, "
+                               f"declares {c.size}", "container_size_mismatch")
+            before = filler.stats.copy()
             filler.feed(payload)
-            if filler.stats[obj.ST_RESYNCS] > resyncs:
-                where = f"byte {c.offset}"
+            where = f"byte {c.offset}"
+            if filler.stats[obj.ST_RESYNCS] > before[obj.ST_RESYNCS]:
+                skipped = filler.stats[obj.ST_SKIPPED_BYTES] - before[obj.ST_SKIPPED_BYTES]
                 message = ("object stream out of step in this container: skipped "
-                           f"{filler.stats[obj.ST_SKIPPED_BYTES] - skipped} bytes to the next "
-                           "object")
+                           f"{skipped} bytes to the next object")
                 report.problem(where, message)  # counted as resyncs from the parser's stats
                 report.first.setdefault("resyncs", (where, message))
+            for stat, name, what in ((obj.ST_OVERSIZED, "oversized_objects",
+                                      "object(s) with an impossible size in this container"),
+                                     (obj.ST_BAD_SIZE, "bad_object_size",
+                                      "object(s) smaller than a header in this container")):
+                if filler.stats[stat] > before[stat] and name not in report.first:
+                    report.first[name] = (where, f"{filler.stats[stat] - before[stat]} {what}")
     bar.update(size - bar.done)  # header, padding and skipped objects
     bar.close()
     filler.break_stream("end")
@@ -236,7 +292,8 @@ def parse_blf(
 
 #: Counts that say part of a BLF file was not read.
 LOSS_COUNTS = ("bytes_lost", "corrupt_containers", "unsupported_compression",
-               "truncated_objects", "skipped_regions")
+               "truncated_objects", "skipped_regions", "oversized_containers",
+               "oversized_objects", "container_size_mismatch", "resyncs", "bad_object_size")
 
 
 def _count_missing_objects(report: ReadReport, declared_objects: int) -> None:
@@ -287,31 +344,96 @@ def _scan_containers(content: bytes | mmap.mmap, header_size: int,
             if pos + OBJECT_HEADER.size + CONTAINER_HEADER.size > size:
                 report.problem(f"byte {pos}", "file ends inside a container header")
                 return containers, end
+            payload = pos + OBJECT_HEADER.size + CONTAINER_HEADER.size
+            after = end + obj_size % 4
+            if end > size or (after + 4 <= size and content[after:after + 4] != b"LOBJ"):
+                # The size misses the next object: is there a container before that end?
+                nxt = _next_container(content, payload, min(end, size))
+                if nxt is not None:
+                    report.problem(f"byte {pos}", f"container declares {obj_size} bytes but "
+                                   f"the next one starts at byte {nxt}", "oversized_objects")
+                    end = last_end = after = nxt
+                    obj_size = nxt - pos
             method, uncompressed = CONTAINER_HEADER.unpack_from(content, pos + OBJECT_HEADER.size)
-            containers.append(Container(pos, method, uncompressed,
-                                        pos + OBJECT_HEADER.size + CONTAINER_HEADER.size,
-                                        min(end, size), end > size))
-        else:
-            name = obj.OBJECT_NAMES.get(obj_type, f"type_{obj_type}")
-            report.count(f"objects_skipped.{name}")
+            containers.append(Container(pos, method, uncompressed, payload, min(end, size),
+                                        end > size))
+            if end > size:
+                return containers, end
+            pos = after
+            continue
+        name = obj.OBJECT_NAMES.get(obj_type, f"type_{obj_type}")
+        report.count(f"objects_skipped.{name}")
+        classify_objects(report, obj_type, 1, f"byte {pos}")
         if end > size:
             return containers, end
         pos = end + obj_size % 4
     return containers, last_end
 
 
-def _inflate(content: bytes | mmap.mmap, c: Container) -> bytes | None:
-    """The decompressed payload of ``c``, or ``None`` when it cannot be decompressed."""
+def classify_objects(report: ReadReport, obj_type: int, n: int, where: str) -> None:
+    """Count ``n`` skipped objects of ``obj_type`` as a data warning unless they are a CAN
+    logger's metadata (:data:`METADATA_TYPES`)."""
+    if obj_type in METADATA_TYPES:
+        return
+    if obj_type not in DEFINED_OBJECT_TYPES:
+        report.problem(where, f"{n} object(s) of undefined type {obj_type}",
+                       "bogus_object_types", n)
+    elif obj_type in DATA_LOST_TYPES:
+        report.problem(where, f"{n} data-lost / overrun marker(s) of the logger (type "
+                       f"{obj_type})", "logger_data_lost", n)
+    else:
+        report.problem(where, f"{n} object(s) of type {obj_type}, not CAN",
+                       "other_bus_objects", n)
+
+
+def _next_container(content: bytes | mmap.mmap, start: int, stop: int) -> int | None:
+    """Offset of the first plausible container object header in ``content[start:stop]``."""
+    k = content.find(b"LOBJ", start, stop)
+    while k >= 0 and k + OBJECT_HEADER.size <= len(content):
+        _, header_size, version, obj_size, obj_type = OBJECT_HEADER.unpack_from(content, k)
+        if header_size == 16 and version == 1 and obj_type == obj.LOG_CONTAINER and \
+                obj_size >= OBJECT_HEADER.size + CONTAINER_HEADER.size:
+            return k
+        k = content.find(b"LOBJ", k + 1, stop)
+    return None
+
+
+def _expected_size(c: Container) -> int:
+    """Bytes ``c`` may inflate to, for sizing the output: what is there, not what it claims
+    [bytes]."""
+    present = c.end - c.start
+    if c.method != ZLIB_DEFLATE:
+        return present
+    return min(c.size, MAX_CONTAINER, present * EXPANSION)
+
+
+def _in_flight_size(c: Container) -> int:
+    return min(c.size, MAX_CONTAINER) if c.method == ZLIB_DEFLATE else c.end - c.start
+
+
+def _inflate(content: bytes | mmap.mmap, c: Container) -> tuple[bytes | None, str]:
+    """The decompressed payload of ``c`` and how it went.
+
+    The status is ``"ok"``; ``"short"`` (the zlib stream ended early: what it held is
+    returned); ``"oversized"`` (more than :data:`MAX_CONTAINER` bytes: inflation stops
+    there, nothing is returned); ``"corrupt"``; or ``"unsupported"`` (a compression method
+    other than none or zlib).
+    """
     raw = memoryview(content)[c.start:c.end]
     try:
         if c.method == NO_COMPRESSION:
-            return bytes(raw)
+            return bytes(raw), "ok"
         if c.method != ZLIB_DEFLATE:
-            return None
-        # A decompressobj (like python-can) also returns what a truncated stream holds.
-        return zlib.decompressobj().decompress(raw)
+            return None, "unsupported"
+        # A decompressobj (like python-can) also returns what a truncated stream holds;
+        # max_length bounds the memory a zip bomb can take.
+        inflater = zlib.decompressobj()
+        payload = inflater.decompress(raw, MAX_CONTAINER + 1)
+        if len(payload) > MAX_CONTAINER:
+            return None, "oversized"
+        return payload, "ok" if inflater.eof else "short"
     except zlib.error:
-        return None
+        return None, "corrupt"
     finally:
         raw.release()
 
@@ -353,7 +475,8 @@ class _Filler:
             tail = self.tail
             need = SPLICE_BYTES
             if len(tail) >= 12 and tail[:4] == b"LOBJ":
-                need = max(need, int.from_bytes(tail[8:12], "little") + SPLICE_BYTES)
+                declared = min(int.from_bytes(tail[8:12], "little"), obj.MAX_OBJECT)
+                need = max(need, declared + SPLICE_BYTES)
             head = payload[: max(0, need - len(tail))]
             splice = tail + head
             consumed = self._parse(splice)
@@ -448,6 +571,7 @@ class _Filler:
         report.count("overload_frames", int(s[obj.ST_OVERLOAD]))
         report.count("unknown_header_version", int(s[obj.ST_UNKNOWN_HEADER]))
         report.count("bad_object_size", int(s[obj.ST_BAD_SIZE]))
+        report.count("oversized_objects", int(s[obj.ST_OVERSIZED]))
         report.count("resyncs", int(s[obj.ST_RESYNCS]))
         report.count("bytes_skipped", int(s[obj.ST_SKIPPED_BYTES]))
         report.count("classic_dlc_over_8", int(s[obj.ST_DLC_OVER_8]))
@@ -457,3 +581,4 @@ class _Filler:
             report.count("unknown_objects", int(counts.sum()))
             for typ, cnt in zip(types.tolist(), counts.tolist()):
                 report.count(f"objects_skipped.{obj.OBJECT_NAMES.get(typ, f'type_{typ}')}", cnt)
+                classify_objects(report, typ, cnt, "containers")

@@ -62,7 +62,17 @@ ST_RESYNCS = 10          # times the next object was not where it should be
 ST_DLC_OVER_8 = 11       # classic / error frames with a DLC byte > 8 (dlc clipped to 8)
 ST_FD_OVER_64 = 12       # FD frames claiming > 64 valid bytes (clipped to 64)
 ST_OTHER = 13            # objects of other types (their types are in ``other_types``)
-N_STATS = 14
+ST_OVERSIZED = 14        # objects declaring more than MAX_FRAME_OBJECT / MAX_OBJECT bytes,
+                         # or a skipped object whose declared size missed the next object
+N_STATS = 15
+
+#: Largest size a frame object may declare [bytes]: a CAN_FD_MESSAGE_64 with a v2 header,
+#: 64 data bytes and its extended frame data is below 200; beyond this the size is corrupt.
+MAX_FRAME_OBJECT = 1024
+#: Largest size any other object inside a container may declare [bytes] (text, Ethernet and
+#: MOST objects stay far below). A larger size is corrupt: resync on the next ``b"LOBJ"``
+#: instead of waiting for (and re-joining) megabytes of following containers.
+MAX_OBJECT = 1 << 20
 
 # parse_objects status.
 DONE = 0        # the stream was used up; ``consumed`` is where the incomplete tail starts
@@ -126,12 +136,23 @@ def parse_objects(buf, start_timestamp, row, timestamp, channel, arbitration_id,
     -------
     status, consumed, row, n_big, n_other
         ``consumed`` [bytes] is where the unparsed tail starts; ``row`` the next free row.
+
+    Notes
+    -----
+    A corrupt object size never loses the rest of the stream: a frame declaring more than
+    :data:`MAX_FRAME_OBJECT` bytes is read from its fixed part and parsing goes on right
+    after it; any other object declaring more than :data:`MAX_OBJECT` bytes is skipped
+    by 4 bytes; and a skipped object whose declared end is not followed by the next object
+    is searched again from just inside itself (the frames it seemed to cover are found). All
+    three are counted in ``ST_OVERSIZED``, the bytes passed over in ``ST_SKIPPED_BYTES``.
     """
     n = buf.size
     cap = timestamp.size
     pos = 0
     n_big = 0
     n_other = 0
+    last_skip = np.int64(-1)  # start of the last object skipped by its declared size
+    last_kind = 0             # how it was counted: 1 overload, 2 other type, 3 unknown header
     while True:
         consumed = pos
         # python-can: data.index(b"LOBJ", pos, pos + 8) -- padding is at most 4 bytes.
@@ -145,12 +166,28 @@ def parse_objects(buf, start_timestamp, row, timestamp, channel, arbitration_id,
                 return DONE, consumed, row, n_big, n_other
             # Corruption: search forward for the next object, keeping a possible split b"LOBJ".
             stats[ST_RESYNCS] += 1
-            k = pos + 1
+            base = pos      # skipped bytes are counted from here
+            k0 = pos + 1    # the search starts here
+            if last_skip >= 0:
+                # The skipped object's size was wrong: un-count it, search inside it.
+                stats[ST_OVERSIZED] += 1
+                if last_kind == 1:
+                    stats[ST_OVERLOAD] -= 1
+                elif last_kind == 2:
+                    stats[ST_OTHER] -= 1
+                    n_other -= 1
+                else:
+                    stats[ST_UNKNOWN_HEADER] -= 1
+                base = last_skip
+                k0 = last_skip + 4
+                last_skip = -1
+            k = k0
             while k < n - 3 and not _is_lobj(buf, k):
                 k += 1
-            stats[ST_SKIPPED_BYTES] += k - pos
+            stats[ST_SKIPPED_BYTES] += k - base
             pos = k
             continue
+        last_skip = -1
         pos = found
         if pos + 16 > n:
             return DONE, pos, row, n_big, n_other
@@ -162,15 +199,30 @@ def parse_objects(buf, start_timestamp, row, timestamp, channel, arbitration_id,
             stats[ST_BAD_SIZE] += 1
             pos += 4
             continue
+        is_frame = (obj_type == CAN_MESSAGE or obj_type == CAN_MESSAGE2
+                    or obj_type == CAN_FD_MESSAGE or obj_type == CAN_FD_MESSAGE_64
+                    or obj_type == CAN_ERROR_EXT or obj_type == CAN_ERROR
+                    or obj_type == CAN_FD_ERROR_64)
+        oversized = obj_size > (MAX_FRAME_OBJECT if is_frame else MAX_OBJECT)
+        if oversized and not is_frame:
+            stats[ST_OVERSIZED] += 1
+            pos += 4
+            continue
         next_pos = pos + np.int64(obj_size)
-        if next_pos > n:
+        if next_pos > n and not oversized:
             return DONE, pos, row, n_big, n_other
         if header_version == 1:
             body = pos + 32
         elif header_version == 2:
             body = pos + 40
         else:
+            if oversized:  # an unknown header on a frame type with a corrupt size
+                stats[ST_OVERSIZED] += 1
+                pos += 4
+                continue
             stats[ST_UNKNOWN_HEADER] += 1
+            last_skip = pos
+            last_kind = 3
             pos = next_pos
             continue
         if body > n:
@@ -193,12 +245,27 @@ def parse_objects(buf, start_timestamp, row, timestamp, channel, arbitration_id,
         else:
             if obj_type == CAN_OVERLOAD:
                 stats[ST_OVERLOAD] += 1
+                last_kind = 1
             else:
                 stats[ST_OTHER] += 1
                 other_types[n_other] = obj_type
                 n_other += 1
+                last_kind = 2
+            last_skip = pos
             pos = next_pos
             continue
+        if oversized:
+            # A frame's fixed part (and its data) is all we trust: read it, go on right after.
+            stats[ST_OVERSIZED] += 1
+            extra = 0
+            if obj_type == CAN_FD_MESSAGE_64 or obj_type == CAN_FD_ERROR_64:
+                if body + 3 > n:
+                    return DONE, pos, row, n_big, n_other
+                extra = min(np.int64(buf[body + 2]), 64)
+            next_pos = body + need + extra
+            obj_size = np.uint32(next_pos - pos)
+            if next_pos > n:
+                return DONE, pos, row, n_big, n_other
         if body + need > n:
             # python-can: struct.error -> the object is kept as tail for the next container.
             return DONE, pos, row, n_big, n_other

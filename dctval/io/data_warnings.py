@@ -36,10 +36,15 @@ READER_WARNINGS = {
     "garbage_lines": "{n} unparsable line(s) skipped{lines}",
     "bad_timestamps": "{n} frame(s) with a NaN or infinite time dropped",
     "bad_fields": "{n} frame(s) with an out-of-range id, channel or DLC dropped",
+    "unterminated_line": "the last line has no line break: the file was probably cut off in "
+                         "it",
     "unterminated_block": "the file ends inside a trigger block (no 'End TriggerBlock'): "
                           "probably cut off after this line",
     "library_warnings": "{n} warning(s) from the format library while reading: {message}",
     "bogus_object_types": "{n} object(s) of a type no BLF version defines skipped",
+    "logger_data_lost": "the logger marked lost data or an overrun {n} time(s)",
+    "other_bus_objects": "{n} object(s) that are not CAN frames nor logger metadata skipped "
+                         "(other buses, or a corrupt type field)",
     "oversized_objects": "{n} object(s) declaring an impossible size skipped (resynced on the "
                          "next object)",
     "oversized_containers": "{n} container(s) inflating beyond the per-container cap skipped",

@@ -78,23 +78,32 @@ class _LibraryNoise(logging.Handler):
 def quiet_library(report: ReadReport, logger: str = "asammdf") -> Iterator[None]:
     """Turn a library's warnings into counts and swallow its ``__del__`` tracebacks.
 
-    asammdf logs damaged blocks as warnings and, when opening a file fails half-way, prints
-    a traceback from ``MDF4.__del__`` on stderr: the warnings are counted as
-    ``library_warnings`` (a data warning), the destructor noise is collected here and dropped.
+    asammdf logs damaged blocks (its logger's level: errors) with tracebacks on its own
+    stderr handler and, when opening a file fails half-way, prints a traceback from
+    ``MDF4.__del__``: while reading, the logged records are counted as ``library_warnings``
+    (a data warning: part of the file was not read) instead of printed, and the destructor
+    noise is dropped.
     """
     log = logging.getLogger(logger)
     handler = _LibraryNoise(report)
     propagate = log.propagate
+    own = list(log.handlers)
+    for h in own:
+        log.removeHandler(h)
     log.addHandler(handler)
     log.propagate = False
     hook = sys.unraisablehook
     sys.unraisablehook = lambda unraisable: None
     try:
         yield
+    except BaseException:
+        gc.collect(1)  # run the destructors of half-built (young) objects while quiet
+        raise
     finally:
-        gc.collect()  # run the destructors of half-built objects while the hook is quiet
         sys.unraisablehook = hook
         log.removeHandler(handler)
+        for h in own:
+            log.addHandler(h)
         log.propagate = propagate
 
 
@@ -303,12 +312,15 @@ def _read_generic(path: Path, fmt: str, report: ReadReport,
     builder = FrameBuilder(report)
     bar = Progress(path.stat().st_size, f"read {fmt}", enabled=progress)
     errors = parse_errors(fmt)
+    failure = ""
     try:
         reader = can.LogReader(path)
     except NotImplementedError as exc:  # MF4Reader without asammdf
         raise InputError(path, f"cannot read {fmt}: {exc} (pip install 'dctval[mf4]')") from None
     except errors as exc:
-        raise InputError(path, f"not a valid {fmt} file: {_one_line(exc)}") from None
+        failure = _one_line(exc)
+    if failure:  # raised here, so that no traceback keeps the half-built reader alive
+        raise InputError(path, f"not a valid {fmt} file: {failure}")
     last = 0
     try:
         for msg in reader:
@@ -318,16 +330,18 @@ def _read_generic(path: Path, fmt: str, report: ReadReport,
                     bar.update(pos - last)
                     last = pos
     except errors as exc:
-        n = len(builder)
-        if n == 0 and not report.counts:
-            raise InputError(path, f"not a valid {fmt} file: {_one_line(exc)}",
-                             "frame 0") from None
-        report.problem(f"frame {n}", f"reading stopped: {_one_line(exc)}", "parse_errors")
+        failure = _one_line(exc)
     finally:
         with contextlib.suppress(*errors):
             reader.stop()
         bar.update(max(0.0, bar.total - bar.done))
         bar.close()
+    del reader
+    if failure:
+        n = len(builder)
+        if n == 0 and not report.counts:
+            raise InputError(path, f"not a valid {fmt} file: {failure}", "frame 0")
+        report.problem(f"frame {n}", f"reading stopped: {failure}", "parse_errors")
     table = builder.finish()
     if len(table) == 0:
         raise nothing_read(path, report)

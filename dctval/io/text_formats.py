@@ -59,6 +59,11 @@ _BASE = re.compile(r"base\s+(?P<base>hex|dec)(?:\s+timestamps\s+(?P<ts>absolute|
 _TRIGGER = re.compile(r"begin\s+triggerblock(?:\s+\w+\s+(?P<date>.+))?", re.IGNORECASE)
 _EVENT = re.compile(r"(?P<ts>-?\d+(?:\.\d*)?)\s+(?P<rest>.*)")
 _CAN_LINE = re.compile(r"(\d+\s+(\w+\s+(Tx|Rx)|ErrorFrame)|CANFD\s)", re.ASCII | re.IGNORECASE)
+#: An ASC event line that is meant to be a CAN frame: a direction word, a channel number
+#: followed by anything but a known channel event, or a hex number first (an id or data).
+_FRAME_LIKE = re.compile(r"((.*\s)?(Rx|Tx)(\s|$)|\d|[0-9A-F]+x?(\s|$))", re.ASCII | re.IGNORECASE)
+_CHANNEL_EVENT = re.compile(r"\d+\s+(statistic:|j1939tp|overload|errorframe|error\b|"
+                            r"busstatistic|chipstate|sv:|ev:)", re.ASCII | re.IGNORECASE)
 _HEADER_WORDS = ("internal events logged", "no internal events logged", "end triggerblock")
 
 
@@ -85,6 +90,7 @@ class _CountingLines:
         self.chars = 0
         self.current = ""
         self.stream_error: BaseException | None = None
+        self.terminated = True  # the last line read ended with a line break
 
     def __iter__(self) -> Iterator[str]:
         return self
@@ -98,6 +104,7 @@ class _CountingLines:
         self.lineno += 1
         self.chars += len(line)
         self.current = line
+        self.terminated = line.endswith(("\n", "\r"))
         return line
 
     def close(self) -> None:
@@ -111,9 +118,21 @@ def _garbage(report: ReadReport, lineno: int, line: str, why: str = "") -> None:
 
 
 def _report_stream_error(lines: _CountingLines, report: ReadReport) -> None:
+    """Count a broken gzip stream, or a last line cut off before its line break.
+
+    Loggers end every line, so a last frame line without a line break was cut off (it may
+    still parse, with fewer data bytes): counted as ``unterminated_line``. A last line that
+    is a trailer (``End TriggerBlock``) or a comment may lack it.
+    """
     if lines.stream_error is not None:
         report.problem(f"line {lines.lineno + 1}",
                        f"compressed stream broken: {lines.stream_error}", "gzip_errors")
+        return
+    last = lines.current.strip()
+    if not lines.terminated and last and not last.lower().startswith(
+            ("end triggerblock", ";", "//")):
+        report.problem(f"line {lines.lineno}", "the last line has no line break: the file "
+                       "was probably cut off in it", "unterminated_line")
 
 
 def _finish(builder: FrameBuilder, path: Path) -> FrameTable:
@@ -183,7 +202,9 @@ def read_asc(path: str | os.PathLike[str], *, progress: bool | None = None) -> F
             last_time = time
             rest = event.group("rest")
             if not _CAN_LINE.match(rest + " "):
-                if not rest.lower().startswith("start of measurement"):
+                if _FRAME_LIKE.match(rest) and not _CHANNEL_EVENT.match(rest):
+                    _garbage(report, lines.lineno, line, " (a frame line without its fields)")
+                elif not rest.lower().startswith("start of measurement"):
                     report.count("events_skipped")
                 continue
             if time < 0:
