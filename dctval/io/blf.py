@@ -521,7 +521,16 @@ class _Filler:
 
     def break_stream(self, position: str) -> None:
         """The stream is interrupted at ``position`` (a skipped container, or ``"end"``): the
-        incomplete object carried over from the previous container is lost."""
+        incomplete object carried over from the previous container is lost.
+
+        When the carried bytes hold further objects, the carried object's size was wrong
+        (it claimed bytes that are objects of their own): it is counted as
+        ``oversized_objects`` and the bytes after its signature are parsed.
+        """
+        tail = self.tail
+        if len(tail) > 20 and tail.find(b"LOBJ", 4) > 0:
+            self.stats[obj.ST_OVERSIZED] += 1
+            self.tail = tail[4 + self._parse(tail, 4):]
         if self.tail:
             report = self.table.report
             what = "last object" if position == "end" else "object before this container"

@@ -47,8 +47,9 @@ READER_WARNINGS = {
                          "(other buses, or a corrupt type field)",
     "oversized_objects": "{n} object(s) declaring an impossible size skipped (resynced on the "
                          "next object)",
-    "oversized_containers": "{n} container(s) inflating beyond the per-container cap skipped",
-    "container_size_mismatch": "{n} container(s) whose data differs from their declared size",
+    "oversized_containers": "{n} container(s) skipped, the first: {message}",
+    "container_size_mismatch": "{n} container(s) whose data differs from their declared size "
+                               "(the first: {message})",
     "negative_timestamps": "{n} line(s) with a negative time (kept)",
     "timestamps_backwards": "{n} timestamp(s) go backwards (kept in file order)",
     "no_start_date": "no date line: timestamps are relative, not absolute",
