@@ -102,7 +102,8 @@ def data_warnings(rec: Recording) -> list[str]:
     """One line per kind of data loss or doubt in a decoded Recording.
 
     Each line reads ``<file>:<first position>: <count> <problem>``. Sources: the reader's
-    counts (:data:`READER_WARNINGS`), unknown ids making up more than
+    counts (:data:`READER_WARNINGS`), the DBC files' own warnings (signals beyond their
+    message, :func:`dctval.io.dbc.dbc_file_warnings`), unknown ids making up more than
     :data:`UNKNOWN_SHARE_WARNING` of the data frames, and messages whose frames are shorter or
     longer than the DBC says.
     """
@@ -112,6 +113,10 @@ def data_warnings(rec: Recording) -> list[str]:
     path = md.source_file or "<frames>"
     out = reader_warnings(path, extra.get("read_counts", {}), extra.get("read_first", {}),
                           extra.get("read_problems", []), c.get("frames_read"))
+    from dctval.io.dbc import dbc_file_warnings
+
+    for entry in extra.get("dbc", []):
+        out.extend(dbc_file_warnings(entry.get("path", ""), entry.get("sha256", "")))
     data_frames = (c.get("frames_read", 0) - c.get("error_frames", 0)
                    - c.get("remote_frames", 0) - c.get("other_channel", 0))
     unknown = c.get("unknown_id", 0)

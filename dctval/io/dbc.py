@@ -3,7 +3,14 @@
 ``load_dbc("rig.dbc")`` or ``load_dbc(["rig.dbc", "vehicle.dbc"])`` returns one cantools
 ``Database``. A syntax error becomes an :class:`~dctval.core.errors.InputError` naming the file and
 the line; a missing file, an unreadable one or a frame id defined twice with different
-contents (two DBCs that disagree) are errors too. The paths and sha256 of the files are kept
+contents (two DBCs that disagree) are errors too.
+
+cantools accepts some damage silently, so every ``.dbc`` is also scanned line by line
+(:func:`scan_dbc`): a signal name used twice in one message and a message cut off inside a
+line (a ``BO_`` or ``SG_`` line that does not parse, or the file ending inside one without
+its line break) are errors naming the line; a signal that reaches beyond its message's length
+is a warning naming the line (:func:`dbc_file_warnings`, shown with the log's data warnings),
+as its bits would read as 0. The paths and sha256 of the files are kept
 on the database as ``db.dctval_sources`` (a list of ``(path, sha256)``) so that decoding can
 name them in its provenance and errors.
 """
@@ -13,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import re
 from collections.abc import Sequence
+from functools import lru_cache
 from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -28,6 +36,10 @@ DBC_SUFFIXES = (".dbc", ".kcd", ".sym", ".arxml", ".xml")
 PathArg = str | PathLike[str]
 
 _LINE_RE = re.compile(r"line (\d+), column (\d+)")
+_BO = re.compile(r"BO_\s+(?P<id>\d+)\s+(?P<name>\w+)\s*:\s*(?P<length>\d+)\s+\S+\s*$")
+_SG = re.compile(r"SG_\s+(?P<name>\w+)\s*(?:M|m\d+M?)?\s*:\s*(?P<start>\d+)\|(?P<length>\d+)"
+                 r"@(?P<order>[01])[+-]\s*\([^,()]+,[^,()]+\)\s*\[[^|\]]*\|[^|\]]*\]\s*"
+                 r"\"[^\"]*\"\s*.*$")
 
 
 def file_sha256(path: PathArg, chunk: int = 1 << 20) -> str:
@@ -65,6 +77,93 @@ def _parse_error(path: Path, exc: Exception) -> InputError:
     return InputError(path, problem, position)
 
 
+def _signal_bits(start: int, length: int, little_endian: bool) -> int:
+    """One past the last payload bit a signal uses, counted from byte 0 [bits]."""
+    if little_endian:
+        return start + length
+    # big endian (Motorola): start is the MSB in DBC sawtooth numbering
+    return (start // 8) * 8 + (7 - start % 8) + length
+
+
+def scan_dbc(path: PathArg) -> tuple[list[InputError], list[str]]:
+    """Scan a ``.dbc`` file's message and signal lines for damage cantools lets through.
+
+    Returns
+    -------
+    errors, warnings
+        Errors (as :class:`InputError` naming the line): a signal name used twice in one
+        message; a last ``BO_`` / ``SG_`` line that does not parse or lacks its line break
+        (the file was cut off inside a message). A cut exactly at a line boundary leaves a
+        valid DBC and cannot be told. Warnings, as
+        ``"<file>:line <n>: <problem>"``: a signal reaching beyond its message's length.
+    """
+    path = Path(path)
+    errors: list[InputError] = []
+    warnings: list[str] = []
+    text = path.read_bytes().decode("utf-8", errors="replace")
+    lines = text.splitlines()
+    last = max((i for i, line in enumerate(lines, 1) if line.strip()), default=0)
+    message = None  # (name, length [bytes], {signal name: line})
+    for number, raw in enumerate(lines, 1):
+        line = raw.strip()
+        if line.startswith("BO_ ") or line == "BO_":
+            bo = _BO.match(line)
+            if bo is None:
+                if number == last:  # elsewhere a syntax error, for cantools to report
+                    errors.append(InputError(path, f"incomplete message definition "
+                                             f"{line[:60]!r} (file cut off?)", f"line {number}"))
+                message = None
+                continue
+            message = (bo.group("name"), int(bo.group("length")), {})
+        elif line.startswith("SG_ ") or line == "SG_":
+            sg = _SG.match(line)
+            if sg is None:
+                if number == last:
+                    errors.append(InputError(path, f"incomplete signal definition "
+                                             f"{line[:60]!r} (file cut off?)", f"line {number}"))
+                continue
+            if message is None:
+                continue  # cantools reports a signal outside a message
+            name, length, seen = message
+            signal = sg.group("name")
+            if signal in seen:
+                errors.append(InputError(path, f"signal {signal} defined twice in message "
+                                         f"{name} (first on line {seen[signal]})",
+                                         f"line {number}"))
+            seen.setdefault(signal, number)
+            end = _signal_bits(int(sg.group("start")), int(sg.group("length")),
+                               sg.group("order") == "1")
+            if end > 8 * length:
+                warnings.append(f"{path}:line {number}: signal {signal} of message {name} "
+                                f"needs {(end + 7) // 8} bytes, the message has {length}: its "
+                                "bits past the message are missing")
+        elif line and not line.startswith(("SG_", "BO_")):
+            message = None if not raw[:1].isspace() else message
+    if text and not text.endswith(("\n", "\r")) and lines and \
+            lines[-1].strip().startswith(("BO_", "SG_")) and not errors:
+        errors.append(InputError(path, "the file ends inside a message definition without "
+                                 "a line break (file cut off?)", f"line {len(lines)}"))
+    return errors, warnings
+
+
+@lru_cache(maxsize=64)
+def _cached_scan(path: str, sha256: str) -> tuple[str, ...]:
+    try:
+        return tuple(scan_dbc(path)[1])
+    except OSError:
+        return ()
+
+
+def dbc_file_warnings(path: PathArg, sha256: str = "") -> list[str]:
+    """The warnings of :func:`scan_dbc` for a ``.dbc`` file (cached by path and sha256).
+
+    Empty for other database formats and for a file that is gone.
+    """
+    if Path(path).suffix.lower() != ".dbc":
+        return []
+    return list(_cached_scan(str(path), sha256))
+
+
 def _load_one(path: Path, strict: bool):
     import cantools
 
@@ -74,7 +173,7 @@ def _load_one(path: Path, strict: bool):
         raise InputError(path, f"unsupported database suffix {path.suffix!r}; supported: "
                          + ", ".join(DBC_SUFFIXES))
     try:
-        return cantools.database.load_file(str(path), strict=strict)
+        db = cantools.database.load_file(str(path), strict=strict)
     except cantools.database.UnsupportedDatabaseFormatError as exc:
         raise _parse_error(path, exc) from None
     except UnicodeDecodeError as exc:
@@ -82,6 +181,14 @@ def _load_one(path: Path, strict: bool):
                          f"byte {exc.start}") from None
     except cantools.database.Error as exc:
         raise InputError(path, f"invalid database: {exc}") from None
+    if path.suffix.lower() == ".dbc":  # what cantools let through
+        try:
+            errors, _ = scan_dbc(path)
+        except OSError as exc:
+            raise InputError(path, f"cannot read DBC: {exc.strerror or exc}") from None
+        if errors:
+            raise errors[0]
+    return db
 
 
 def _message_key(message) -> tuple[int, bool]:

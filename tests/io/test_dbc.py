@@ -8,7 +8,7 @@ import pytest
 
 from dctval.core.channels import QUANTITIES, load_channel_map, si_conversion
 from dctval.core.errors import InputError
-from dctval.io.dbc import file_sha256, load_dbc
+from dctval.io.dbc import file_sha256, load_dbc, scan_dbc
 
 REPO = Path(__file__).resolve().parents[2]
 RIG_DBC = REPO / "dbc" / "dctval_rig.dbc"
@@ -119,3 +119,52 @@ def test_rig_map_covers_every_quantity_with_convertible_units(rig):
     # the model's engine_speed is the clutch master (input) speed, not the crankshaft speed
     assert channel_map.channels["engine_speed"] == "TCU_1.TCU_InputSpeed"
     assert "ENG_1.ENG_Speed" in RIG_MAP.read_text()
+
+
+# --- issue 11 item 11: damage cantools lets through ------------------------------------
+
+def test_a_signal_name_twice_in_one_message_names_the_line(tmp_path):
+    dup = tmp_path / "dup.dbc"
+    dup.write_text(SMALL + ' SG_ Speed : 16|8@1+ (1,0) [0|255] "" A\n')
+    with pytest.raises(InputError) as info:
+        load_dbc(dup)
+    assert info.value.position == "line 7"
+    assert "signal Speed defined twice in message Small (first on line 6)" in info.value.problem
+
+
+@pytest.mark.parametrize("cut", [' SG_ Torque : 16|8@1+ (1,', ' SG_ Torque : 16|8@1+ (1,0) [0',
+                                 ' SG_ Torque : 16|8@1+ (1,0) [0|255] "N', "BO_ 101 Se"])
+def test_a_dbc_cut_off_inside_a_message_names_the_line(tmp_path, cut):
+    path = tmp_path / "cut.dbc"
+    path.write_text(SMALL + cut)  # no line break: the file ends inside the line
+    with pytest.raises(InputError) as info:  # cantools' syntax error, or the scan's
+        load_dbc(path)
+    assert info.value.position.startswith("line 7")
+
+
+def test_a_signal_beyond_its_message_is_a_data_warning(tmp_path):
+    import can
+
+    from dctval.io.data_warnings import data_warnings
+    from dctval.io.decode import decode
+    from dctval.io.readers import read_frames
+
+    path = tmp_path / "beyond.dbc"
+    path.write_text(SMALL + ' SG_ Gear : 12|8@1+ (1,0) [0|255] "" A\n')  # bits 12..19 of 2 B
+    assert scan_dbc(path)[1] == [f"{path}:line 7: signal Gear of message Small needs 3 bytes, "
+                                 "the message has 2: its bits past the message are missing"]
+    motorola = tmp_path / "motorola.dbc"  # big endian, MSB bit 7 of byte 1, 8 bits: fits
+    motorola.write_text(SMALL + ' SG_ Gear : 15|8@0+ (1,0) [0|255] "" A\n')
+    assert scan_dbc(motorola)[1] == []
+    motorola.write_text(SMALL + ' SG_ Gear : 11|8@0+ (1,0) [0|255] "" A\n')  # into byte 2
+    assert len(scan_dbc(motorola)[1]) == 1
+    log = tmp_path / "x.log"
+    with can.Logger(log) as writer:
+        for k in range(5):
+            writer.on_message_received(can.Message(timestamp=1.7e9 + k, arbitration_id=100,
+                                                   is_extended_id=False, data=b"\x10\x20"))
+    rec = decode(read_frames(log), load_dbc(path))
+    assert any("signal Gear of message Small needs 3 bytes" in w for w in data_warnings(rec))
+    clean = tmp_path / "clean.dbc"
+    clean.write_text(SMALL)
+    assert data_warnings(decode(read_frames(log), load_dbc(clean))) == []
