@@ -61,9 +61,10 @@ _EVENT = re.compile(r"(?P<ts>-?\d+(?:\.\d*)?)\s+(?P<rest>.*)")
 _CAN_LINE = re.compile(r"(\d+\s+(\w+\s+(Tx|Rx)|ErrorFrame)|CANFD\s)", re.ASCII | re.IGNORECASE)
 #: An ASC event line that is meant to be a CAN frame: a direction word, a channel number
 #: followed by anything but a known channel event, or a hex number first (an id or data).
-_FRAME_LIKE = re.compile(r"((.*\s)?(Rx|Tx)(\s|$)|\d|[0-9A-F]+x?(\s|$))", re.ASCII | re.IGNORECASE)
+#: Other buses' lines (``Li``, ``Fr``, ``ETH`` …), ``CAN 1 Status:``, ``SV:`` stay events.
+_FRAME_LIKE = re.compile(r"((Rx|Tx)(\s|$)|\d|[0-9A-F]+x?(\s|$))", re.ASCII | re.IGNORECASE)
 _CHANNEL_EVENT = re.compile(r"\d+\s+(statistic:|j1939tp|overload|errorframe|error\b|"
-                            r"busstatistic|chipstate|sv:|ev:)", re.ASCII | re.IGNORECASE)
+                            r"busstatistic|chip|sv:|ev:)", re.ASCII | re.IGNORECASE)
 _HEADER_WORDS = ("internal events logged", "no internal events logged", "end triggerblock")
 
 

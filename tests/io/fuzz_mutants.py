@@ -345,8 +345,15 @@ def _is_hidden(fmt: str, original: bytes, mutant: bytes, lost: int) -> bool:
 def judge(path: Path, fmt: str, op: str, original: bytes, original_frames: int, *,
           memory: bool = True) -> Verdict:
     """Read the mutant at ``path`` and classify the outcome (see the module docstring)."""
-    from dctval.io.data_warnings import reader_warnings
     from dctval.io.readers import read_frames
+
+    try:
+        from dctval.io.data_warnings import reader_warnings
+    except ImportError:  # a dctval before issue 11 (the "before" run of docs/fuzzing.md)
+        from dctval.io.data_warnings import READER_WARNINGS
+
+        def reader_warnings(path, counts, first, problems, frames=None):  # type: ignore
+            return [name for name in READER_WARNINGS if counts.get(name)]
 
     if memory:
         tracemalloc.start()

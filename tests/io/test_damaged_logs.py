@@ -294,3 +294,26 @@ def test_logger_metadata_passes_but_bogus_and_foreign_types_warn(tmp_path):
         table = read_blf(path)
         assert len(table) == 6 and table.report.counts[name] == 1
         assert warnings(table)
+
+
+def test_asc_events_pass_but_damaged_frame_lines_are_counted(tmp_path):
+    head = ("date Mon Nov 13 10:00:00.000 am 2023\nbase hex  timestamps absolute\n"
+            "Begin Triggerblock Mon Nov 13 10:00:00.000 am 2023\n")
+    events = ("   0.000000 Start of measurement\n"
+              "   0.000500 CAN 1 Status:chip status error active\n"
+              "   0.001000 1  123             Rx   d 2 11 22\n"
+              "   0.002000 1  Statistic: D 471 R 0 XD 0 XR 0 E 0 O 0 B 14.59%\n"
+              "   0.003000 Li 12 Rx 2 01 02 checksum = 3\n"
+              "   0.004000 1  124             Rx   d 1 33\n")
+    path = tmp_path / "events.asc"
+    path.write_text(head + events + "End TriggerBlock\n")
+    table = read_frames(path)
+    assert len(table) == 2 and warnings(table) == []
+    assert table.report.counts["events_skipped"] == 3
+    damaged = events + ("   0.005000 1  125   $         Rx   d 1 44\n"   # a flipped byte
+                        "   0.006000 E3 A5 41 DF\n"                      # id and flags lost
+                        "   0.007000 Rx   d 1 55\n")                     # channel, id lost
+    path.write_text(head + damaged + "End TriggerBlock\n")
+    table = read_frames(path)
+    assert len(table) == 2 and table.report.counts["garbage_lines"] == 3
+    assert "(lines 10, 11, 12)" in warnings(table)[0]
