@@ -92,12 +92,12 @@ EXPANSION = 8
 #: Object types Vector's ``binlog_objects.h`` defines (1…128, plus 129-131 of newer
 #: versions), less its reserved / unassigned numbers.
 DEFINED_OBJECT_TYPES = frozenset(range(1, 132)) - {26, 27, 28, 52, 53, 108, 115, 116, 117}
-#: Metadata a CAN logger writes besides frames, counted without a warning: CAN_STATISTIC,
-#: APP_TRIGGER, ENV_INTEGER/DOUBLE/STRING/DATA, CAN_DRIVER_ERROR, CAN_DRIVER_SYNC, GPS_EVENT,
-#: REALTIMECLOCK, APP_TEXT, SYS_VARIABLE, CAN_DRIVER_ERROR_EXT, EVENT_COMMENT, GLOBAL_MARKER,
-#: TEST_STRUCTURE, WATER_MARK_EVENT, TRIGGER_CONDITION (numbers of ``binlog_objects.h``).
-METADATA_TYPES = frozenset({4, 5, 6, 7, 8, 9, 31, 44, 46, 51, 65, 72, 74, 92, 96, 118, 127,
-                            128})
+#: Metadata a CAN logger (or CANoe) writes besides frames, counted without a warning:
+#: CAN_STATISTIC, APP_TRIGGER, CAN_DRIVER_ERROR, CAN_DRIVER_SYNC, REALTIMECLOCK, APP_TEXT,
+#: SYS_VARIABLE, CAN_DRIVER_ERROR_EXT, EVENT_COMMENT, GLOBAL_MARKER (numbers of
+#: ``binlog_objects.h``). Kept short on purpose: a frame whose type field is damaged into
+#: one of these is lost without a warning (see docs/fuzzing.md).
+METADATA_TYPES = frozenset({4, 5, 31, 44, 51, 65, 72, 74, 92, 96})
 #: The logger's own markers of lost data: OVERRUN_ERROR, DATA_LOST_BEGIN, DATA_LOST_END.
 DATA_LOST_TYPES = frozenset({91, 125, 126})
 

@@ -63,6 +63,10 @@ _CAN_LINE = re.compile(r"(\d+\s+(\w+\s+(Tx|Rx)|ErrorFrame)|CANFD\s)", re.ASCII |
 #: followed by anything but a known channel event, or a hex number first (an id or data).
 #: Other buses' lines (``Li``, ``Fr``, ``ETH`` …), ``CAN 1 Status:``, ``SV:`` stay events.
 _FRAME_LIKE = re.compile(r"((Rx|Tx)(\s|$)|\d|[0-9A-F]+x?(\s|$))", re.ASCII | re.IGNORECASE)
+#: … or, anywhere, a hex id followed by a direction (``!  6EB  Rx``), unless the line is
+#: another bus's (LIN ``Li``, FlexRay ``Fr``, Ethernet ``ETH``).
+_ID_AND_DIRECTION = re.compile(r"\s[0-9A-F]+x?\s+(Rx|Tx)(\s|$)", re.ASCII | re.IGNORECASE)
+_OTHER_BUS = re.compile(r"(Li|Fr|FR|ETH|Eth|MOST|LIN)\s", re.ASCII)
 _CHANNEL_EVENT = re.compile(r"\d+\s+(statistic:|j1939tp|overload|errorframe|error\b|"
                             r"busstatistic|chip|sv:|ev:)", re.ASCII | re.IGNORECASE)
 _HEADER_WORDS = ("internal events logged", "no internal events logged", "end triggerblock")
@@ -203,7 +207,8 @@ def read_asc(path: str | os.PathLike[str], *, progress: bool | None = None) -> F
             last_time = time
             rest = event.group("rest")
             if not _CAN_LINE.match(rest + " "):
-                if _FRAME_LIKE.match(rest) and not _CHANNEL_EVENT.match(rest):
+                if ((_FRAME_LIKE.match(rest) or _ID_AND_DIRECTION.search(" " + rest))
+                        and not _CHANNEL_EVENT.match(rest) and not _OTHER_BUS.match(rest)):
                     _garbage(report, lines.lineno, line, " (a frame line without its fields)")
                 elif not rest.lower().startswith("start of measurement"):
                     report.count("events_skipped")
