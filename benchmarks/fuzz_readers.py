@@ -8,10 +8,10 @@ For each format and seed an original log is written with python-can's writer and
 outcome is sorted by the oracle of ``tests/io/fuzz_mutants.py`` (error / warned / clean /
 hidden are fine; silent / crash / memory are failures). The table gives the counts per format
 and mutation operator, then the first failures with their seed and index so that one can be
-replayed. ``--attacks`` also measures, each in a fresh process, the peak RSS and wall time of
-the BLF attacks of issue 11 (containers declaring 0xFFFFFFFF bytes, 3 × 1 GiB of deflated
-zeros, a 5 M-frame log with one corrupt object size) against a clean log of the same size read
-in the same run. The numbers of a run are in ``docs/fuzzing.md``.
+replayed. ``--attacks`` also measures, each in a fresh process, the peak RSS (``VmHWM``) and
+wall time of the BLF attacks of issue 11 (containers declaring 0xFFFFFFFF bytes, 3 × 1 GiB
+of deflated zeros, a 5 M-frame log with one corrupt object size) against a clean log of the
+same size read in the same run. The numbers of a run are in ``docs/fuzzing.md``.
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ def fuzz(formats: list[str], n: int, seeds: int, memory: bool, folder: Path) -> 
 
 
 ATTACK_CHILD = r"""
-import resource, sys, time
+import sys, time
 sys.path.insert(0, {tests!r})
 from pathlib import Path
 from dctval.core.errors import InputError
@@ -84,7 +84,9 @@ except InputError as exc:
 except Exception as exc:
     out = f"CRASH {{type(exc).__name__}}: {{exc}}"
 dt = time.perf_counter() - t0
-print(f"{{dt:.2f}}|{{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f}}|{{out[:160]}}")
+# VmHWM: this process's peak RSS (ru_maxrss would keep the parent's peak across exec)
+hwm = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM"))
+print(f"{{dt:.2f}}|{{hwm / 1024:.0f}}|{{out[:160]}}")
 """
 
 
