@@ -22,9 +22,11 @@ Damage never costs more memory than the bytes that are there, nor the rest of th
 * a container inflates to at most :data:`MAX_CONTAINER` bytes (Vector and python-can write
   128 KiB); one that holds more is skipped and counted (``oversized_containers``, its offset),
   and one whose data differs from its declared size is counted (``container_size_mismatch``);
-* the output columns are sized from the compressed bytes present (at most
-  :data:`EXPANSION` × their size, never from the declared sizes) and grow as frames arrive;
-* containers are inflated at most :data:`READ_AHEAD` and :data:`READ_AHEAD_BYTES` ahead;
+* the output columns are sized from the declared sizes only as far as the compressed bytes
+  present can hold them (at most :data:`EXPANSION` × their size, and 8 MiB, per container)
+  and grow as frames arrive;
+* containers are inflated at most :data:`READ_AHEAD` containers and (by their declared,
+  capped sizes) :data:`READ_AHEAD_BYTES` ahead;
 * an object declaring an impossible size is passed over and parsing resynchronises on the
   next ``b"LOBJ"`` (``oversized_objects``, see :func:`~dctval.io.blf_objects.parse_objects`),
   as does a top-level container whose size runs past the next container;
@@ -85,9 +87,10 @@ READ_AHEAD = 16
 READ_AHEAD_BYTES = 32 << 20
 #: Largest decompressed container accepted [bytes]; writers use 128 KiB.
 MAX_CONTAINER = 8 << 20
-#: Expected inflation of a container's compressed bytes, for the first size of the output
-#: columns (CAN traffic deflates 3-6×; the columns grow when a file holds more).
-EXPANSION = 8
+#: Largest inflation of a container's compressed bytes trusted when sizing the output
+#: columns (CAN traffic deflates 3-10×, so a genuine container's declared size is used as
+#: is; a declared size beyond this is not believed, and the columns grow if need be).
+EXPANSION = 64
 
 #: Object types Vector's ``binlog_objects.h`` defines (1…128, plus 129-131 of newer
 #: versions), less its reserved / unassigned numbers.

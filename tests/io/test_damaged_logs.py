@@ -233,7 +233,9 @@ def test_a_zip_bomb_container_is_capped_and_named(tmp_path):
     assert table.report.counts["oversized_containers"] == 3
     position, message = table.report.first["oversized_containers"]
     assert position.startswith("byte ") and "beyond 8 MiB" in message
-    assert peak < 4 * MAX_CONTAINER  # before: all three inflated at once (192 MiB)
+    # before: 3 x 64 MiB inflated at once plus columns for 4 M rows (~530 MiB in all); now
+    # at most a few capped containers in flight and (untouched) columns for their 8 MiB each
+    assert peak < 12 * MAX_CONTAINER
 
 
 # --- item 5: a corrupt object size resyncs, the rest is kept -----------------------------
