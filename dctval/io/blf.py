@@ -52,7 +52,6 @@ import struct
 import zlib
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
 from decimal import Decimal
 from pathlib import Path
 from typing import cast
@@ -63,19 +62,22 @@ from can.io.blf import TSystemTime, systemtime_to_timestamp
 from dctval.core.errors import InputError
 from dctval.core.progress import Progress
 from dctval.io import blf_objects as obj
+from dctval.io.blf_containers import (
+    MAX_CONTAINER,
+    NO_COMPRESSION,
+    ZLIB_DEFLATE,
+    Container,
+    classify_objects,
+    expected_size,
+    in_flight_size,
+    inflate,
+    scan_containers,
+)
 from dctval.io.frames import MAX_DATA, FrameTable, ReadReport
 
 #: signature, header size, application id/version (4 B), bin log version (4 B), file size,
 #: uncompressed size, object count, objects read, start and stop SYSTEMTIME (python-can layout).
 FILE_HEADER = struct.Struct("<4sLBBBBBBBBQQLL8H8H")
-#: signature, header size, header version, object size, object type.
-OBJECT_HEADER = struct.Struct("<4sHHLL")
-#: compression method, uncompressed size.
-CONTAINER_HEADER = struct.Struct("<H6xL4x")
-
-NO_COMPRESSION = 0
-ZLIB_DEFLATE = 2
-
 #: The smallest object that becomes a frame: CAN_MESSAGE with a version-1 header [bytes].
 MIN_FRAME_OBJECT = 48
 #: Bytes of the next payload spliced onto an object that spans two containers, beyond the
@@ -85,52 +87,6 @@ SPLICE_BYTES = 256
 READ_AHEAD = 16
 #: Decompressed bytes (declared, each capped at MAX_CONTAINER) in flight at most [bytes].
 READ_AHEAD_BYTES = 32 << 20
-#: Largest decompressed container accepted [bytes]; writers use 128 KiB.
-MAX_CONTAINER = 8 << 20
-#: Largest inflation of a container's compressed bytes trusted when sizing the output
-#: columns (CAN traffic deflates 3-10×, so a genuine container's declared size is used as
-#: is; a declared size beyond this is not believed, and the columns grow if need be).
-EXPANSION = 64
-
-#: Object types Vector's ``binlog_objects.h`` defines (1…128, plus 129-131 of newer
-#: versions), less its reserved / unassigned numbers.
-DEFINED_OBJECT_TYPES = frozenset(range(1, 132)) - {26, 27, 28, 52, 53, 108, 115, 116, 117}
-#: Metadata a CAN logger (or CANoe) writes besides frames, counted without a warning:
-#: CAN_STATISTIC, APP_TRIGGER, CAN_DRIVER_ERROR, CAN_DRIVER_SYNC, REALTIMECLOCK, APP_TEXT,
-#: SYS_VARIABLE, CAN_DRIVER_ERROR_EXT, EVENT_COMMENT, GLOBAL_MARKER (numbers of
-#: ``binlog_objects.h``). Kept short on purpose: a frame whose type field is damaged into
-#: one of these is lost without a warning (see docs/fuzzing.md).
-METADATA_TYPES = frozenset({4, 5, 31, 44, 51, 65, 72, 74, 92, 96})
-#: The logger's own markers of lost data: OVERRUN_ERROR, DATA_LOST_BEGIN, DATA_LOST_END.
-DATA_LOST_TYPES = frozenset({91, 125, 126})
-
-
-@dataclass
-class Container:
-    """One ``LOG_CONTAINER`` object of the file.
-
-    Attributes
-    ----------
-    offset
-        Byte offset of the object in the file [bytes].
-    method
-        Compression method (0 none, 2 zlib).
-    size
-        Declared uncompressed size [bytes].
-    start, end
-        Byte range of its (compressed) payload in the file; ``end`` is clipped at EOF.
-    truncated
-        The file ends inside this container.
-    """
-
-    offset: int
-    method: int
-    size: int
-    start: int
-    end: int
-    truncated: bool
-
-
 def read_blf(path: str | os.PathLike[str], *, progress: bool | None = None) -> FrameTable:
     """Read every CAN frame of a BLF file (also ``.blf.gz``) into a :class:`FrameTable`.
 
@@ -218,13 +174,13 @@ def parse_blf(
     declared_size = header[10]
     start_timestamp = systemtime_to_timestamp(cast(TSystemTime, header[14:22]))
 
-    containers, structure_end = _scan_containers(content, header_size, report)
+    containers, structure_end = scan_containers(content, header_size, report)
     lost = max(declared_size, structure_end) - size
     if lost > 0:
         report.problem(f"byte {size}", f"file truncated: {lost} bytes missing", "bytes_lost",
                        lost)
 
-    capacity = sum(_expected_size(c) for c in containers) // MIN_FRAME_OBJECT + 16
+    capacity = sum(expected_size(c) for c in containers) // MIN_FRAME_OBJECT + 16
     table = FrameTable.empty(capacity, report)
     filler = _Filler(table, start_timestamp)
     bar = Progress(size, "read BLF", enabled=progress)
@@ -237,12 +193,12 @@ def parse_blf(
                 c = next(queue, None)
                 if c is None:
                     break
-                pending.append((c, pool.submit(_inflate, content, c)))
-                in_flight += _in_flight_size(c)
+                pending.append((c, pool.submit(inflate, content, c)))
+                in_flight += in_flight_size(c)
             if not pending:
                 break
             c, future = pending.popleft()
-            in_flight -= _in_flight_size(c)
+            in_flight -= in_flight_size(c)
             payload, status = future.result()
             bar.update(c.end - c.offset)
             if status == "oversized":
@@ -316,129 +272,6 @@ def _count_missing_objects(report: ReadReport, declared_objects: int) -> None:
     if missing > 0:
         report.problem("header", f"the file header declares {declared_objects} objects, "
                        f"{seen} were read: {missing} lost", "objects_missing", missing)
-
-
-def _scan_containers(content: bytes | mmap.mmap, header_size: int,
-                     report: ReadReport) -> tuple[list[Container], int]:
-    """Walk the top-level objects; count everything that is not a container.
-
-    Returns the containers and where the last object ends by its declared size [bytes]
-    (beyond the file's end when it was truncated).
-    """
-    size = len(content)
-    containers: list[Container] = []
-    pos = header_size
-    last_end = pos
-    while pos < size:
-        if pos + OBJECT_HEADER.size > size:
-            report.problem(f"byte {pos}", "file ends inside an object header")
-            return containers, pos + OBJECT_HEADER.size
-        signature, _, _, obj_size, obj_type = OBJECT_HEADER.unpack_from(content, pos)
-        if signature != b"LOBJ" or obj_size < OBJECT_HEADER.size:
-            nxt = content.find(b"LOBJ", pos + 1)
-            nxt = size if nxt < 0 else nxt
-            report.problem(f"byte {pos}", f"no object header; skipped {nxt - pos} bytes",
-                           "skipped_regions")
-            report.count("bytes_skipped", nxt - pos)
-            pos = nxt
-            continue
-        end = last_end = pos + obj_size
-        if obj_type == obj.LOG_CONTAINER:
-            if pos + OBJECT_HEADER.size + CONTAINER_HEADER.size > size:
-                report.problem(f"byte {pos}", "file ends inside a container header")
-                return containers, end
-            payload = pos + OBJECT_HEADER.size + CONTAINER_HEADER.size
-            after = end + obj_size % 4
-            if end > size or (after + 4 <= size and content[after:after + 4] != b"LOBJ"):
-                # The size misses the next object: is there a container before that end?
-                nxt = _next_container(content, payload, min(end, size))
-                if nxt is not None:
-                    report.problem(f"byte {pos}", f"container declares {obj_size} bytes but "
-                                   f"the next one starts at byte {nxt}", "oversized_objects")
-                    end = last_end = after = nxt
-                    obj_size = nxt - pos
-            method, uncompressed = CONTAINER_HEADER.unpack_from(content, pos + OBJECT_HEADER.size)
-            containers.append(Container(pos, method, uncompressed, payload, min(end, size),
-                                        end > size))
-            if end > size:
-                return containers, end
-            pos = after
-            continue
-        name = obj.OBJECT_NAMES.get(obj_type, f"type_{obj_type}")
-        report.count(f"objects_skipped.{name}")
-        classify_objects(report, obj_type, 1, f"byte {pos}")
-        if end > size:
-            return containers, end
-        pos = end + obj_size % 4
-    return containers, last_end
-
-
-def classify_objects(report: ReadReport, obj_type: int, n: int, where: str) -> None:
-    """Count ``n`` skipped objects of ``obj_type`` as a data warning unless they are a CAN
-    logger's metadata (:data:`METADATA_TYPES`)."""
-    if obj_type in METADATA_TYPES:
-        return
-    if obj_type not in DEFINED_OBJECT_TYPES:
-        report.problem(where, f"{n} object(s) of undefined type {obj_type}",
-                       "bogus_object_types", n)
-    elif obj_type in DATA_LOST_TYPES:
-        report.problem(where, f"{n} data-lost / overrun marker(s) of the logger (type "
-                       f"{obj_type})", "logger_data_lost", n)
-    else:
-        report.problem(where, f"{n} object(s) of type {obj_type}, not CAN",
-                       "other_bus_objects", n)
-
-
-def _next_container(content: bytes | mmap.mmap, start: int, stop: int) -> int | None:
-    """Offset of the first plausible container object header in ``content[start:stop]``."""
-    k = content.find(b"LOBJ", start, stop)
-    while k >= 0 and k + OBJECT_HEADER.size <= len(content):
-        _, header_size, version, obj_size, obj_type = OBJECT_HEADER.unpack_from(content, k)
-        if header_size == 16 and version == 1 and obj_type == obj.LOG_CONTAINER and \
-                obj_size >= OBJECT_HEADER.size + CONTAINER_HEADER.size:
-            return k
-        k = content.find(b"LOBJ", k + 1, stop)
-    return None
-
-
-def _expected_size(c: Container) -> int:
-    """Bytes ``c`` may inflate to, for sizing the output: what is there, not what it claims
-    [bytes]."""
-    present = c.end - c.start
-    if c.method != ZLIB_DEFLATE:
-        return present
-    return min(c.size, MAX_CONTAINER, present * EXPANSION)
-
-
-def _in_flight_size(c: Container) -> int:
-    return min(c.size, MAX_CONTAINER) if c.method == ZLIB_DEFLATE else c.end - c.start
-
-
-def _inflate(content: bytes | mmap.mmap, c: Container) -> tuple[bytes | None, str]:
-    """The decompressed payload of ``c`` and how it went.
-
-    The status is ``"ok"``; ``"short"`` (the zlib stream ended early: what it held is
-    returned); ``"oversized"`` (more than :data:`MAX_CONTAINER` bytes: inflation stops
-    there, nothing is returned); ``"corrupt"``; or ``"unsupported"`` (a compression method
-    other than none or zlib).
-    """
-    raw = memoryview(content)[c.start:c.end]
-    try:
-        if c.method == NO_COMPRESSION:
-            return bytes(raw), "ok"
-        if c.method != ZLIB_DEFLATE:
-            return None, "unsupported"
-        # A decompressobj (like python-can) also returns what a truncated stream holds;
-        # max_length bounds the memory a zip bomb can take.
-        inflater = zlib.decompressobj()
-        payload = inflater.decompress(raw, MAX_CONTAINER + 1)
-        if len(payload) > MAX_CONTAINER:
-            return None, "oversized"
-        return payload, "ok" if inflater.eof else "short"
-    except zlib.error:
-        return None, "corrupt"
-    finally:
-        raw.release()
 
 
 def _nothing_read(path: str | os.PathLike[str], report: ReadReport) -> InputError:
