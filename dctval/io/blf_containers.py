@@ -36,13 +36,16 @@ EXPANSION = 64
 
 #: Object types Vector's ``binlog_objects.h`` defines (1…128, plus 129-131 of newer
 #: versions), less its reserved / unassigned numbers.
-DEFINED_OBJECT_TYPES = frozenset(range(1, 132)) - {26, 27, 28, 52, 53, 108, 115, 116, 117}
+DEFINED_OBJECT_TYPES = frozenset(range(1, 132)) - {26, 27, 28, 52, 53, 108, 116, 117}
 #: Metadata a CAN logger (or CANoe) writes besides frames, counted without a warning:
 #: CAN_STATISTIC, APP_TRIGGER, CAN_DRIVER_ERROR, CAN_DRIVER_SYNC, REALTIMECLOCK, APP_TEXT,
 #: SYS_VARIABLE, CAN_DRIVER_ERROR_EXT, EVENT_COMMENT, GLOBAL_MARKER (numbers of
-#: ``binlog_objects.h``). Kept short on purpose: a frame whose type field is damaged into
-#: one of these is lost without a warning (see docs/fuzzing.md).
-METADATA_TYPES = frozenset({4, 5, 31, 44, 51, 65, 72, 74, 92, 96})
+#: ``binlog_objects.h``), and type 115, "reserved" there but written by Vector's tools at the
+#: end of every file: the restore-point index (Tobias Lorenz' vector_blf,
+#: ``RestorePointContainer``; python-can's Vector-made test files hold two). Kept short on
+#: purpose: a frame whose type field is damaged into one of these is lost without a warning
+#: (see docs/fuzzing.md).
+METADATA_TYPES = frozenset({4, 5, 31, 44, 51, 65, 72, 74, 92, 96, 115})
 #: The logger's own markers of lost data: OVERRUN_ERROR, DATA_LOST_BEGIN, DATA_LOST_END.
 DATA_LOST_TYPES = frozenset({91, 125, 126})
 

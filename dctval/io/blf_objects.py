@@ -45,6 +45,7 @@ OBJECT_NAMES = {
     CAN_FD_MESSAGE: "CAN_FD_MESSAGE",
     CAN_FD_MESSAGE_64: "CAN_FD_MESSAGE_64",
     CAN_FD_ERROR_64: "CAN_FD_ERROR_64",
+    115: "RESTORE_POINT_CONTAINER",
 }
 
 # Indices into the ``stats`` array returned by parse_objects.

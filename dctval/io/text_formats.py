@@ -22,6 +22,9 @@ ASC specifics
 * A file that ends inside a trigger block (``Begin Triggerblock`` without its
   ``End TriggerBlock``) was most likely cut off at a line boundary: counted as
   ``unterminated_block`` (a data warning) with the last line's number.
+* A frame line with fewer or more data bytes than its DLC says is a damaged line
+  (``garbage_lines``), as in TRC; a candump file's last line without its line break is
+  ``unterminated_line`` (candump lines carry no DLC to check).
 
 TRC specifics
 -------------
@@ -116,22 +119,36 @@ class _CountingLines:
         """python-can readers close their file when done; the caller owns ours."""
 
 
+def _short_data(msg: Any) -> str:
+    """Why a parsed ASC / TRC frame's data do not match its DLC ("" when they do)."""
+    if msg.is_remote_frame or msg.is_error_frame:
+        return ""
+    expected = msg.dlc if msg.is_fd else min(msg.dlc, 8)  # python-can: FD dlc = bytes
+    n = len(msg.data or b"")
+    return "" if n == expected else f" ({n} data bytes for DLC {msg.dlc})"
+
+
 def _garbage(report: ReadReport, lineno: int, line: str, why: str = "") -> None:
     text = line.strip()
     shown = text if len(text) <= 60 else text[:57] + "..."
     report.problem(f"line {lineno}", f"unparsable line{why}: {shown!r}", "garbage_lines")
 
 
-def _report_stream_error(lines: _CountingLines, report: ReadReport) -> None:
-    """Count a broken gzip stream, or a last line cut off before its line break.
+def _report_stream_error(lines: _CountingLines, report: ReadReport,
+                         last_line_break: bool = False) -> None:
+    """Count a broken gzip stream; with ``last_line_break``, a last line cut off before its
+    line break.
 
-    Loggers end every line, so a last frame line without a line break was cut off (it may
-    still parse, with fewer data bytes): counted as ``unterminated_line``. A last line that
-    is a trailer (``End TriggerBlock``) or a comment may lack it.
+    candump ends every line, and its lines carry no length, so a last line without a line
+    break was cut off even when it parses (with fewer data bytes): ``unterminated_line``.
+    (ASC and TRC lines carry their DLC, checked against the data instead: PEAK's own TRC
+    files end without a final line break.)
     """
     if lines.stream_error is not None:
         report.problem(f"line {lines.lineno + 1}",
                        f"compressed stream broken: {lines.stream_error}", "gzip_errors")
+        return
+    if not last_line_break:
         return
     last = lines.current.strip()
     if not lines.terminated and last and not last.lower().startswith(
@@ -228,6 +245,10 @@ def read_asc(path: str | os.PathLike[str], *, progress: bool | None = None) -> F
             except (ValueError, IndexError) as exc:
                 _garbage(report, lines.lineno, line, f" ({exc})")
                 continue
+            short = _short_data(msg)
+            if short:
+                _garbage(report, lines.lineno, line, short)
+                continue
             builder.add(msg, f"line {lines.lineno}")
         bar.update(lines.chars - bar.done)
         _report_stream_error(lines, report)
@@ -313,7 +334,7 @@ def read_candump(path: str | os.PathLike[str], *, progress: bool | None = None) 
             except (ValueError, IndexError) as exc:
                 _garbage(report, lines.lineno, lines.current, f" ({exc})")
         bar.update(lines.chars - bar.done)
-        _report_stream_error(lines, report)
+        _report_stream_error(lines, report, last_line_break=True)
     bar.close()
     return _finish(builder, path)
 
@@ -375,6 +396,10 @@ def read_trc(path: str | os.PathLike[str], *, progress: bool | None = None) -> F
                     report.count("events_skipped")
                 else:
                     _garbage(report, lines.lineno, line, " (unknown record type)")
+                continue
+            short = _short_data(msg)
+            if short:
+                _garbage(report, lines.lineno, line, short)
                 continue
             builder.add(msg, f"line {lines.lineno}")
         bar.update(lines.chars - bar.done)

@@ -128,12 +128,11 @@ def test_out_of_range_fields_are_per_line_losses_not_file_errors(tmp_path):
         "   0.005000 1  126             Rx   d 1 33\n"
         "End TriggerBlock\n")
     table = read_frames(asc)
-    # python-can reads DLC 0x300 as 64: kept with its 2 bytes, counted as a classic DLC > 8
-    assert table.arbitration_id.tolist() == [0x123, 0x125, 0x126]
+    # python-can reads DLC 0x300 as 64: 2 data bytes for it make the line a damaged one
+    assert table.arbitration_id.tolist() == [0x123, 0x126]
     c = table.report.counts
-    assert c.get("bad_fields", 0) + c.get("garbage_lines", 0) == 2
-    assert c["classic_dlc_over_8"] == 1
-    assert len(warnings(table)) >= 2
+    assert c.get("bad_fields", 0) + c.get("garbage_lines", 0) == 3
+    assert warnings(table)
 
     log = tmp_path / "range.log"
     log.write_text("(1700000000.1) can0 123#11\n(1700000000.2) can99999999999 124#22\n"
@@ -319,3 +318,40 @@ def test_asc_events_pass_but_damaged_frame_lines_are_counted(tmp_path):
     table = read_frames(path)
     assert len(table) == 2 and table.report.counts["garbage_lines"] == 3
     assert "(lines 10, 11, 12)" in warnings(table)[0]
+
+
+SHARED = Path("/work/shared/testdata/python-can")
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="python-can's test logs not present")
+def test_genuine_logs_of_other_tools_raise_no_new_warning():
+    """Vector-, PEAK- and python-can-made files (python-can's test data): the damage checks
+    must not fire on them (type 115 restore points, TRC without a final line break …); the
+    only warning they may give is the DLC above 8 some of them hold on purpose."""
+    from dctval.io.readers import supported_suffixes
+
+    checked = 0
+    for path in sorted(SHARED.iterdir()):
+        if not any(path.name.lower().endswith(s) for s in supported_suffixes()):
+            continue
+        try:
+            table = read_frames(path)
+        except InputError:
+            continue  # files python-can itself cannot read either
+        checked += 1
+        unexpected = [w for w in warnings(table) if "DLC above 8" not in w]
+        assert unexpected == [], path.name
+    assert checked >= 10
+
+
+def test_a_trc_line_cut_inside_its_data_is_counted(tmp_path):
+    good = write(tmp_path / "good.trc", [m for m in original_messages(5, n=20)
+                                         if len(m.data) >= 4])
+    text = good.read_text().rstrip("\n")
+    n = len(read_frames(good))
+    path = tmp_path / "cut.trc"
+    path.write_text(text[:-3])  # the last line loses a data byte (and its line break)
+    table = read_frames(path)
+    assert len(table) == n - 1
+    assert table.report.counts["garbage_lines"] == 1
+    assert "data bytes for DLC" in table.report.first["garbage_lines"][1]
