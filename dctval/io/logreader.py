@@ -123,6 +123,7 @@ class FrameBuilder:
         self.chunk = chunk
         self.tables: list[FrameTable] = []
         self._channel_names: dict[str, int] = {}
+        self._channel_cache: dict[str, int | None] = {}
         self._new_chunk()
 
     def _new_chunk(self) -> None:
@@ -136,73 +137,63 @@ class FrameBuilder:
     def __len__(self) -> int:
         return sum(len(t) for t in self.tables) + len(self._ts)
 
-    def channel_number(self, channel: Any) -> int:
-        """The int32 channel of a python-can channel (int, ``"can1"`` …, or ``None`` → -1)."""
+    def channel_number(self, channel: Any) -> int | None:
+        """The int32 channel of a python-can channel (int, ``"can1"`` …, or ``None`` → -1);
+        ``None`` when it does not fit int32. Names are looked up once each."""
         if channel is None:
             return -1
         if isinstance(channel, int):
-            return channel
-        number = channel2int(channel)
-        if number is not None:
-            return number
+            return channel if -1 <= channel < 1 << 31 else None
         name = str(channel)
-        if name not in self._channel_names:
-            self._channel_names[name] = len(self._channel_names)
-            self.report.problem("channel", f"channel name {name!r} numbered "
-                                f"{self._channel_names[name]}", "channel_names")
-        return self._channel_names[name]
+        if name in self._channel_cache:
+            return self._channel_cache[name]
+        number = channel2int(channel)
+        if number is None:
+            number = self._channel_names[name] = len(self._channel_names)
+            self.report.problem("channel", f"channel name {name!r} numbered {number}",
+                                "channel_names")
+        elif not -1 <= number < 1 << 31:
+            number = None
+        self._channel_cache[name] = number
+        return number
 
     def _reject(self, position: str | None, message: str, count_as: str) -> bool:
         self.report.problem(position or f"frame {len(self)}", message, count_as)
         return False
 
-    def valid(self, msg: can.Message, position: str | None = None) -> bool:
-        """Whether ``msg``'s fields fit the table's columns; a misfit is counted as a loss.
+    def add(self, msg: can.Message, position: str | None = None) -> bool:
+        """Append one message's fields; true when that completed a chunk.
 
         A frame is dropped (and counted, with ``position``) when its time is NaN or infinite
         (``bad_timestamps``), or its id (29 bits), channel (int32) or DLC (0…255) is out of
         range (``bad_fields``): one damaged line never aborts the whole file.
         """
         ts = msg.timestamp
-        if not isinstance(ts, (int, float)) or not math.isfinite(ts):
+        if not (isinstance(ts, (int, float)) and math.isfinite(ts)):
             return self._reject(position, f"time {ts!r} is not a finite number: frame dropped",
                                 "bad_timestamps")
         if not 0 <= msg.arbitration_id < 1 << 29:
             return self._reject(position, f"id 0x{msg.arbitration_id:X} does not fit 29 bits: "
                                 "frame dropped", "bad_fields")
-        if not 0 <= msg.dlc <= 255:
-            return self._reject(position, f"DLC {msg.dlc} out of range: frame dropped",
+        dlc = msg.dlc
+        if not 0 <= dlc <= 255:
+            return self._reject(position, f"DLC {dlc} out of range: frame dropped",
                                 "bad_fields")
-        channel = msg.channel
-        if isinstance(channel, int) and not -1 <= channel < 1 << 31:
-            return self._reject(position, f"channel {channel} out of range: frame dropped",
-                                "bad_fields")
-        if isinstance(channel, str):
-            number = channel2int(channel)
-            if number is not None and not -1 <= number < 1 << 31:
-                return self._reject(position, f"channel {channel!r} out of range: frame "
-                                    "dropped", "bad_fields")
-        return True
-
-    def add(self, msg: can.Message, position: str | None = None) -> bool:
-        """Append one message's fields; true when that completed a chunk.
-
-        A message whose fields do not fit (see :meth:`valid`) is counted, not added.
-        """
-        if not self.valid(msg, position):
-            return False
+        channel = self.channel_number(msg.channel)
+        if channel is None:
+            return self._reject(position, f"channel {msg.channel!r} out of range: frame "
+                                "dropped", "bad_fields")
         i = len(self._ts)
-        self._ts.append(float(msg.timestamp))
-        self._ch.append(self.channel_number(msg.channel))
+        self._ts.append(float(ts))
+        self._ch.append(channel)
         self._id.append(msg.arbitration_id)
         self._flags.append(bool(msg.is_extended_id) | (bool(msg.is_fd) << 1)
                            | (bool(msg.is_remote_frame) << 2) | (bool(msg.is_error_frame) << 3))
         payload = msg.data or b""
         n = len(payload)
-        if n > MAX_DATA or msg.dlc > MAX_DATA:
+        if n > MAX_DATA or dlc > MAX_DATA:
             self.report.count("payload_over_64")
             n = min(n, MAX_DATA)
-        dlc = msg.dlc
         if not msg.is_fd and dlc > 8 and n <= 8:
             # a classic frame carries at most 8 bytes (formats without an FD flag, like CSV,
             # keep longer payloads: those are kept whole)
