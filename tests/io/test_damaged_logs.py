@@ -355,3 +355,17 @@ def test_a_trc_line_cut_inside_its_data_is_counted(tmp_path):
     assert len(table) == n - 1
     assert table.report.counts["garbage_lines"] == 1
     assert "data bytes for DLC" in table.report.first["garbage_lines"][1]
+
+
+def test_decode_of_a_damaged_mf4_exits_2_with_one_line(mf4_path, tmp_path, capfd):
+    data = mf4_path.read_bytes()
+    broken = bytearray(data)
+    dz = data.find(b"##DZ")
+    broken[dz + 60: dz + 90] = bytes(range(30))
+    for name, content in (("half.mf4", data[: len(data) // 2]), ("dz.mf4", bytes(broken))):
+        path = tmp_path / name
+        path.write_bytes(content)
+        capfd.readouterr()
+        assert main(["decode", str(path), "--dbc", str(RIG_DBC)]) == 2
+        err = capfd.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"error: {path}"), err
