@@ -17,9 +17,31 @@ Two deliberate differences from python-can, both counted: a classic frame whose 
 above 8 gets ``dlc = 8`` (the bytes that exist; python-can keeps the raw DLC with 8 data bytes),
 and an FD frame claiming more than 64 valid bytes is clipped to 64.
 
+Damage never costs more memory than the bytes that are there, nor the rest of the file:
+
+* a container inflates to at most :data:`MAX_CONTAINER` bytes (Vector and python-can write
+  128 KiB); one that holds more is skipped and counted (``oversized_containers``, its offset),
+  and one whose data differs from its declared size is counted (``container_size_mismatch``);
+* the output columns are sized from the declared sizes only as far as the compressed bytes
+  present can hold them (at most :data:`EXPANSION` × their size, and 8 MiB, per container)
+  and grow as frames arrive;
+* containers are inflated at most :data:`READ_AHEAD` containers and (by their declared,
+  capped sizes) :data:`READ_AHEAD_BYTES` ahead;
+* an object declaring an impossible size is passed over and parsing resynchronises on the
+  next ``b"LOBJ"`` (``oversized_objects``, see :func:`~dctval.io.blf_objects.parse_objects`),
+  as does a top-level container whose size runs past the next container;
+* objects that are not CAN frames are counted per type (``objects_skipped.<TYPE>``). The
+  metadata a CAN logger writes (:data:`METADATA_TYPES`: ``APP_TEXT``, ``GLOBAL_MARKER``,
+  ``CAN_STATISTIC``, driver errors, triggers, comments …) are counted without a warning, so a
+  genuine log passes ``--fail-on-warning``. Everything else is a data warning: a type no BLF
+  version defines (``bogus_object_types``), the logger's own "data lost" / overrun markers
+  (``logger_data_lost``), and objects of other buses (LIN, FlexRay, MOST, Ethernet …:
+  ``other_bus_objects``), since a corrupt type field turns a CAN frame into one of those
+  and the frame would be lost without a word.
+
 Speed: the file is memory-mapped, containers are decompressed by a small thread pool (zlib
 releases the GIL) while the compiled :func:`~dctval.io.blf_objects.parse_objects` fills the
-output columns, which are allocated once from the containers' declared uncompressed sizes.
+output columns.
 """
 
 from __future__ import annotations
@@ -30,7 +52,6 @@ import struct
 import zlib
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
 from decimal import Decimal
 from pathlib import Path
 from typing import cast
@@ -41,54 +62,31 @@ from can.io.blf import TSystemTime, systemtime_to_timestamp
 from dctval.core.errors import InputError
 from dctval.core.progress import Progress
 from dctval.io import blf_objects as obj
+from dctval.io.blf_containers import (
+    MAX_CONTAINER,
+    NO_COMPRESSION,
+    ZLIB_DEFLATE,
+    Container,
+    classify_objects,
+    expected_size,
+    in_flight_size,
+    inflate,
+    scan_containers,
+)
 from dctval.io.frames import MAX_DATA, FrameTable, ReadReport
 
 #: signature, header size, application id/version (4 B), bin log version (4 B), file size,
 #: uncompressed size, object count, objects read, start and stop SYSTEMTIME (python-can layout).
 FILE_HEADER = struct.Struct("<4sLBBBBBBBBQQLL8H8H")
-#: signature, header size, header version, object size, object type.
-OBJECT_HEADER = struct.Struct("<4sHHLL")
-#: compression method, uncompressed size.
-CONTAINER_HEADER = struct.Struct("<H6xL4x")
-
-NO_COMPRESSION = 0
-ZLIB_DEFLATE = 2
-
 #: The smallest object that becomes a frame: CAN_MESSAGE with a version-1 header [bytes].
 MIN_FRAME_OBJECT = 48
 #: Bytes of the next payload spliced onto an object that spans two containers, beyond the
 #: object's declared size (room for the largest fixed part python-can unpacks) [bytes].
 SPLICE_BYTES = 256
-#: Containers decompressed ahead of the parser.
-READ_AHEAD = 48
-
-
-@dataclass
-class Container:
-    """One ``LOG_CONTAINER`` object of the file.
-
-    Attributes
-    ----------
-    offset
-        Byte offset of the object in the file [bytes].
-    method
-        Compression method (0 none, 2 zlib).
-    size
-        Declared uncompressed size [bytes].
-    start, end
-        Byte range of its (compressed) payload in the file; ``end`` is clipped at EOF.
-    truncated
-        The file ends inside this container.
-    """
-
-    offset: int
-    method: int
-    size: int
-    start: int
-    end: int
-    truncated: bool
-
-
+#: Containers decompressed ahead of the parser (at most).
+READ_AHEAD = 16
+#: Decompressed bytes (declared, each capped at MAX_CONTAINER) in flight at most [bytes].
+READ_AHEAD_BYTES = 32 << 20
 def read_blf(path: str | os.PathLike[str], *, progress: bool | None = None) -> FrameTable:
     """Read every CAN frame of a BLF file (also ``.blf.gz``) into a :class:`FrameTable`.
 
@@ -176,31 +174,39 @@ def parse_blf(
     declared_size = header[10]
     start_timestamp = systemtime_to_timestamp(cast(TSystemTime, header[14:22]))
 
-    containers, structure_end = _scan_containers(content, header_size, report)
+    containers, structure_end = scan_containers(content, header_size, report)
     lost = max(declared_size, structure_end) - size
     if lost > 0:
         report.problem(f"byte {size}", f"file truncated: {lost} bytes missing", "bytes_lost",
                        lost)
 
-    capacity = sum(c.size if c.method == ZLIB_DEFLATE else c.end - c.start
-                   for c in containers) // MIN_FRAME_OBJECT + 16
+    capacity = sum(expected_size(c) for c in containers) // MIN_FRAME_OBJECT + 16
     table = FrameTable.empty(capacity, report)
     filler = _Filler(table, start_timestamp)
     bar = Progress(size, "read BLF", enabled=progress)
     with ThreadPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1))) as pool:
-        pending: deque[tuple[Container, Future[bytes | None]]] = deque()
+        pending: deque[tuple[Container, Future[tuple[bytes | None, str]]]] = deque()
         queue = iter(containers)
+        in_flight = 0
         while True:
-            while len(pending) < READ_AHEAD:
+            while len(pending) < READ_AHEAD and (not pending or in_flight < READ_AHEAD_BYTES):
                 c = next(queue, None)
                 if c is None:
                     break
-                pending.append((c, pool.submit(_inflate, content, c)))
+                pending.append((c, pool.submit(inflate, content, c)))
+                in_flight += in_flight_size(c)
             if not pending:
                 break
             c, future = pending.popleft()
-            payload = future.result()
+            in_flight -= in_flight_size(c)
+            payload, status = future.result()
             bar.update(c.end - c.offset)
+            if status == "oversized":
+                report.problem(f"byte {c.offset}", f"container inflates beyond "
+                               f"{MAX_CONTAINER >> 20} MiB (declares {c.size} bytes): skipped",
+                               "oversized_containers")
+                filler.break_stream(f"byte {c.offset}")
+                continue
             if payload is None:
                 if c.method in (NO_COMPRESSION, ZLIB_DEFLATE):
                     report.problem(f"byte {c.offset}", "corrupt zlib container skipped "
@@ -215,15 +221,24 @@ def parse_blf(
                 continue
             if c.truncated:
                 report.count("truncated_containers")
-            resyncs, skipped = filler.stats[obj.ST_RESYNCS], filler.stats[obj.ST_SKIPPED_BYTES]
+            elif status == "short" or (c.method == ZLIB_DEFLATE and len(payload) != c.size):
+                report.problem(f"byte {c.offset}", f"container holds {len(payload)} bytes, "
+                               f"declares {c.size}", "container_size_mismatch")
+            before = filler.stats.copy()
             filler.feed(payload)
-            if filler.stats[obj.ST_RESYNCS] > resyncs:
-                where = f"byte {c.offset}"
+            where = f"byte {c.offset}"
+            if filler.stats[obj.ST_RESYNCS] > before[obj.ST_RESYNCS]:
+                skipped = filler.stats[obj.ST_SKIPPED_BYTES] - before[obj.ST_SKIPPED_BYTES]
                 message = ("object stream out of step in this container: skipped "
-                           f"{filler.stats[obj.ST_SKIPPED_BYTES] - skipped} bytes to the next "
-                           "object")
+                           f"{skipped} bytes to the next object")
                 report.problem(where, message)  # counted as resyncs from the parser's stats
                 report.first.setdefault("resyncs", (where, message))
+            for stat, name, what in ((obj.ST_OVERSIZED, "oversized_objects",
+                                      "object(s) with an impossible size in this container"),
+                                     (obj.ST_BAD_SIZE, "bad_object_size",
+                                      "object(s) smaller than a header in this container")):
+                if filler.stats[stat] > before[stat] and name not in report.first:
+                    report.first[name] = (where, f"{filler.stats[stat] - before[stat]} {what}")
     bar.update(size - bar.done)  # header, padding and skipped objects
     bar.close()
     filler.break_stream("end")
@@ -236,7 +251,8 @@ def parse_blf(
 
 #: Counts that say part of a BLF file was not read.
 LOSS_COUNTS = ("bytes_lost", "corrupt_containers", "unsupported_compression",
-               "truncated_objects", "skipped_regions")
+               "truncated_objects", "skipped_regions", "oversized_containers",
+               "oversized_objects", "container_size_mismatch", "resyncs", "bad_object_size")
 
 
 def _count_missing_objects(report: ReadReport, declared_objects: int) -> None:
@@ -256,64 +272,6 @@ def _count_missing_objects(report: ReadReport, declared_objects: int) -> None:
     if missing > 0:
         report.problem("header", f"the file header declares {declared_objects} objects, "
                        f"{seen} were read: {missing} lost", "objects_missing", missing)
-
-
-def _scan_containers(content: bytes | mmap.mmap, header_size: int,
-                     report: ReadReport) -> tuple[list[Container], int]:
-    """Walk the top-level objects; count everything that is not a container.
-
-    Returns the containers and where the last object ends by its declared size [bytes]
-    (beyond the file's end when it was truncated).
-    """
-    size = len(content)
-    containers: list[Container] = []
-    pos = header_size
-    last_end = pos
-    while pos < size:
-        if pos + OBJECT_HEADER.size > size:
-            report.problem(f"byte {pos}", "file ends inside an object header")
-            return containers, pos + OBJECT_HEADER.size
-        signature, _, _, obj_size, obj_type = OBJECT_HEADER.unpack_from(content, pos)
-        if signature != b"LOBJ" or obj_size < OBJECT_HEADER.size:
-            nxt = content.find(b"LOBJ", pos + 1)
-            nxt = size if nxt < 0 else nxt
-            report.problem(f"byte {pos}", f"no object header; skipped {nxt - pos} bytes",
-                           "skipped_regions")
-            report.count("bytes_skipped", nxt - pos)
-            pos = nxt
-            continue
-        end = last_end = pos + obj_size
-        if obj_type == obj.LOG_CONTAINER:
-            if pos + OBJECT_HEADER.size + CONTAINER_HEADER.size > size:
-                report.problem(f"byte {pos}", "file ends inside a container header")
-                return containers, end
-            method, uncompressed = CONTAINER_HEADER.unpack_from(content, pos + OBJECT_HEADER.size)
-            containers.append(Container(pos, method, uncompressed,
-                                        pos + OBJECT_HEADER.size + CONTAINER_HEADER.size,
-                                        min(end, size), end > size))
-        else:
-            name = obj.OBJECT_NAMES.get(obj_type, f"type_{obj_type}")
-            report.count(f"objects_skipped.{name}")
-        if end > size:
-            return containers, end
-        pos = end + obj_size % 4
-    return containers, last_end
-
-
-def _inflate(content: bytes | mmap.mmap, c: Container) -> bytes | None:
-    """The decompressed payload of ``c``, or ``None`` when it cannot be decompressed."""
-    raw = memoryview(content)[c.start:c.end]
-    try:
-        if c.method == NO_COMPRESSION:
-            return bytes(raw)
-        if c.method != ZLIB_DEFLATE:
-            return None
-        # A decompressobj (like python-can) also returns what a truncated stream holds.
-        return zlib.decompressobj().decompress(raw)
-    except zlib.error:
-        return None
-    finally:
-        raw.release()
 
 
 def _nothing_read(path: str | os.PathLike[str], report: ReadReport) -> InputError:
@@ -353,7 +311,8 @@ class _Filler:
             tail = self.tail
             need = SPLICE_BYTES
             if len(tail) >= 12 and tail[:4] == b"LOBJ":
-                need = max(need, int.from_bytes(tail[8:12], "little") + SPLICE_BYTES)
+                declared = min(int.from_bytes(tail[8:12], "little"), obj.MAX_OBJECT)
+                need = max(need, declared + SPLICE_BYTES)
             head = payload[: max(0, need - len(tail))]
             splice = tail + head
             consumed = self._parse(splice)
@@ -398,7 +357,16 @@ class _Filler:
 
     def break_stream(self, position: str) -> None:
         """The stream is interrupted at ``position`` (a skipped container, or ``"end"``): the
-        incomplete object carried over from the previous container is lost."""
+        incomplete object carried over from the previous container is lost.
+
+        When the carried bytes hold further objects, the carried object's size was wrong
+        (it claimed bytes that are objects of their own): it is counted as
+        ``oversized_objects`` and the bytes after its signature are parsed.
+        """
+        tail = self.tail
+        if len(tail) > 20 and tail.find(b"LOBJ", 4) > 0:
+            self.stats[obj.ST_OVERSIZED] += 1
+            self.tail = tail[4 + self._parse(tail, 4):]
         if self.tail:
             report = self.table.report
             what = "last object" if position == "end" else "object before this container"
@@ -448,6 +416,7 @@ class _Filler:
         report.count("overload_frames", int(s[obj.ST_OVERLOAD]))
         report.count("unknown_header_version", int(s[obj.ST_UNKNOWN_HEADER]))
         report.count("bad_object_size", int(s[obj.ST_BAD_SIZE]))
+        report.count("oversized_objects", int(s[obj.ST_OVERSIZED]))
         report.count("resyncs", int(s[obj.ST_RESYNCS]))
         report.count("bytes_skipped", int(s[obj.ST_SKIPPED_BYTES]))
         report.count("classic_dlc_over_8", int(s[obj.ST_DLC_OVER_8]))
@@ -457,3 +426,4 @@ class _Filler:
             report.count("unknown_objects", int(counts.sum()))
             for typ, cnt in zip(types.tolist(), counts.tolist()):
                 report.count(f"objects_skipped.{obj.OBJECT_NAMES.get(typ, f'type_{typ}')}", cnt)
+                classify_objects(report, typ, cnt, "containers")

@@ -35,6 +35,22 @@ READER_WARNINGS = {
     "gzip_errors": "{message}; the {frames} frames before the break are kept",
     "garbage_lines": "{n} unparsable line(s) skipped{lines}",
     "bytes_past_len": "{n} line(s) with more data bytes than their LEN (LEN bytes kept)",
+    "bad_timestamps": "{n} frame(s) with a NaN or infinite time dropped",
+    "bad_fields": "{n} frame(s) with an out-of-range id, channel or DLC dropped",
+    "unterminated_line": "the last line has no line break: the file was probably cut off in "
+                         "it",
+    "unterminated_block": "the file ends inside a trigger block (no 'End TriggerBlock'): "
+                          "probably cut off after this line",
+    "library_warnings": "{n} warning(s) from the format library while reading: {message}",
+    "bogus_object_types": "{n} object(s) of a type no BLF version defines skipped",
+    "logger_data_lost": "the logger marked lost data or an overrun {n} time(s)",
+    "other_bus_objects": "{n} object(s) that are not CAN frames nor logger metadata skipped "
+                         "(other buses, or a corrupt type field)",
+    "oversized_objects": "{n} object(s) declaring an impossible size skipped (resynced on the "
+                         "next object)",
+    "oversized_containers": "{n} container(s) skipped, the first: {message}",
+    "container_size_mismatch": "{n} container(s) whose data differs from their declared size "
+                               "(the first: {message})",
     "negative_timestamps": "{n} line(s) with a negative time (kept)",
     "timestamps_backwards": "{n} timestamp(s) go backwards (kept in file order)",
     "no_start_date": "no date line: timestamps are relative, not absolute",
@@ -64,21 +80,20 @@ def _line_numbers(problems: list, limit: int = 8) -> str:
     return " (lines " + ", ".join(lines[:limit]) + more + ")"
 
 
-def data_warnings(rec: Recording) -> list[str]:
-    """One line per kind of data loss or doubt in a decoded Recording.
+def reader_warnings(path: str, read_counts: dict[str, int],
+                    first: dict[str, tuple[str, str]], problems: list,
+                    frames: int | None = None) -> list[str]:
+    """One line per kind of loss a reader counted (:data:`READER_WARNINGS`).
 
-    Each line reads ``<file>:<first position>: <count> <problem>``. Sources: the reader's
-    counts (:data:`READER_WARNINGS`), unknown ids making up more than
-    :data:`UNKNOWN_SHARE_WARNING` of the data frames, and messages whose frames are shorter or
-    longer than the DBC says.
+    Parameters
+    ----------
+    path
+        The file, for the start of each line.
+    read_counts, first, problems
+        A :class:`~dctval.io.frames.ReadReport`'s ``counts``, ``first`` and ``problems``.
+    frames
+        Frames read, for the messages that say what was kept.
     """
-    md = rec.metadata
-    c = md.counts
-    extra = md.extra
-    path = md.source_file or "<frames>"
-    read_counts = extra.get("read_counts", {})
-    first = extra.get("read_first", {})
-    problems = extra.get("read_problems", [])
     out = []
     for name, text in READER_WARNINGS.items():
         n = read_counts.get(name, 0)
@@ -86,8 +101,30 @@ def data_warnings(rec: Recording) -> list[str]:
             continue
         position, message = first.get(name, (None, ""))
         where = f"{path}:{position}" if position else path
-        out.append(f"{where}: " + text.format(n=n, message=message, frames=c.get("frames_read"),
+        out.append(f"{where}: " + text.format(n=n, message=message, frames=frames,
                                               lines=_line_numbers(problems)))
+    return out
+
+
+def data_warnings(rec: Recording) -> list[str]:
+    """One line per kind of data loss or doubt in a decoded Recording.
+
+    Each line reads ``<file>:<first position>: <count> <problem>``. Sources: the reader's
+    counts (:data:`READER_WARNINGS`), the DBC files' own warnings (signals beyond their
+    message, :func:`dctval.io.dbc.dbc_file_warnings`), unknown ids making up more than
+    :data:`UNKNOWN_SHARE_WARNING` of the data frames, and messages whose frames are shorter or
+    longer than the DBC says.
+    """
+    md = rec.metadata
+    c = md.counts
+    extra = md.extra
+    path = md.source_file or "<frames>"
+    out = reader_warnings(path, extra.get("read_counts", {}), extra.get("read_first", {}),
+                          extra.get("read_problems", []), c.get("frames_read"))
+    from dctval.io.dbc import dbc_file_warnings
+
+    for entry in extra.get("dbc", []):
+        out.extend(dbc_file_warnings(entry.get("path", ""), entry.get("sha256", "")))
     data_frames = (c.get("frames_read", 0) - c.get("error_frames", 0)
                    - c.get("remote_frames", 0) - c.get("other_channel", 0))
     unknown = c.get("unknown_id", 0)
