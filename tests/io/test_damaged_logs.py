@@ -202,12 +202,16 @@ def test_decode_fail_on_warning_exits_1_for_a_truncated_asc(tmp_path, capsys):
                                              "ENG_Counter": 0, "ENG_Checksum": 0},
                                             strict=False)) for k in range(100)]
     good = write(tmp_path / "good.asc", messages)
-    assert main(["decode", str(good), "--dbc", str(RIG_DBC), "--fail-on-warning"]) == 0
+    # a map of what the log holds: the rig map's other quantities would warn "no samples"
+    only_engine = tmp_path / "engine.map.toml"
+    only_engine.write_text('[channels]\naccelerator_pedal = "ENG_1.ENG_AccelPedal"\n')
+    opts = ["--dbc", str(RIG_DBC), "--map", str(only_engine), "--fail-on-warning"]
+    assert main(["decode", str(good), *opts]) == 0
     lines = good.read_bytes().splitlines(keepends=True)
     cut = tmp_path / "cut.asc"
     cut.write_bytes(b"".join(lines[:-10]))  # whole lines, End TriggerBlock lost
     capsys.readouterr()
-    assert main(["decode", str(cut), "--dbc", str(RIG_DBC), "--fail-on-warning"]) == 1
+    assert main(["decode", str(cut), *opts]) == 1
     assert any(line.startswith("WARNING") and "End TriggerBlock" in line
                for line in capsys.readouterr().out.splitlines())
 
