@@ -165,8 +165,13 @@ def channel_counts(frames: FrameTable) -> dict[int, int]:
 
 
 def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel: int | None,
-            progress: bool | None, hasher) -> Recording:
-    """:func:`decode` with one database; ``hasher`` from :func:`_hash_in_background`."""
+            progress: bool | None, hasher, require_match: bool = True) -> Recording:
+    """:func:`decode` with one database; ``hasher`` from :func:`_hash_in_background`.
+
+    ``require_match=False`` decodes one chunk of a longer log
+    (:mod:`dctval.io.stream_decode`): a chunk without any frame of the DBC or of the channel
+    is no error there (the whole log's check is the caller's).
+    """
     from dctval.core.progress import Progress
 
     if isinstance(dbc, (str, PathLike, list, tuple)):
@@ -182,7 +187,7 @@ def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel:
     if channel is not None:
         on_channel = frames.channel == channel
         counts["other_channel"] = int(np.count_nonzero(usable & ~on_channel))
-        if counts["other_channel"] and not np.any(usable & on_channel):
+        if require_match and counts["other_channel"] and not np.any(usable & on_channel):
             present = np.unique(frames.channel[usable])
             fmt = report.format
             raise InputError(log_name, f"no data frames on channel {bus_label(channel, fmt)}; "
@@ -217,7 +222,7 @@ def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel:
             continue
         matched.append((message, ch, rows if every else rows_usable[rows]))
     n_ids = len({(int(k) & 0x1FFFFFFFF) for k in uniques})
-    if n_ids and not matched:
+    if require_match and n_ids and not matched:
         top = sorted(unknown.items(), key=lambda kv: (-kv[1], kv[0]))[:5]
         raise InputError(dbc_label(dbc), f"matches none of the {n_ids} frame ids in {log_name} "
                          "(is it the DBC of this bus?); the log's busiest ids: "

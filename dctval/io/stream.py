@@ -1,0 +1,229 @@
+"""Chunked frame sources: a long log as a sequence of bounded :class:`FrameTable` chunks.
+
+:func:`frame_chunks` yields the frames of a log in file order, at most ``chunk_frames``
+frames at a time (a little more for BLF, which is cut between containers), all chunks sharing
+one :class:`~dctval.io.frames.ReadReport` that ends up with the same counts as
+:func:`dctval.io.readers.read_frames` gives for the whole file (``frames``, error frames,
+losses, ``timestamps_backwards`` across chunk boundaries too).
+
+* BLF (``.blf``): container by container; memory holds the chunk plus the containers being
+  inflated, never the file. The reader's internals are reached through ONE adapter,
+  :func:`_blf_chunks`, the only place that knows :mod:`dctval.io.blf`'s private names.
+* Every other format (``.asc``, ``.trc``, candump ``.log``, ``.csv``, ``.mf4``, ``.db``, any
+  ``.gz``): read whole with :func:`~dctval.io.readers.read_frames`, then handed out in
+  slices. Decoding and export are still bounded per chunk, reading is not.
+"""
+
+from __future__ import annotations
+
+import mmap
+import os
+from collections import deque
+from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
+from typing import cast
+
+import numpy as np
+
+from dctval.core.errors import InputError
+from dctval.io.frames import FrameTable, ReadReport
+
+__all__ = ["DEFAULT_CHUNK_FRAMES", "frame_chunks", "streams_natively"]
+
+#: Frames per chunk by default: ~30 MB of frame columns, ~100 MB with the decoded wide table.
+DEFAULT_CHUNK_FRAMES = 1 << 18
+
+_COLUMNS = ("timestamp", "channel", "arbitration_id", "is_extended", "is_fd", "is_remote",
+            "is_error", "dlc")
+
+
+def streams_natively(path: str | os.PathLike[str]) -> bool:
+    """Whether :func:`frame_chunks` reads ``path`` chunk by chunk (BLF) rather than whole."""
+    return Path(path).suffix.lower() == ".blf"
+
+
+def frame_chunks(path: str | os.PathLike[str], *, chunk_frames: int = DEFAULT_CHUNK_FRAMES,
+                 progress: bool | None = None) -> Iterator[FrameTable]:
+    """The frames of a log, in file order, in chunks of about ``chunk_frames`` frames.
+
+    Parameters
+    ----------
+    path
+        Any log :func:`dctval.io.readers.read_frames` reads.
+    chunk_frames
+        Target frames per chunk (BLF chunks end at the first container boundary past it).
+    progress
+        Progress bar on a terminal.
+
+    Yields
+    ------
+    FrameTable
+        Consecutive chunks; ``chunk.report`` is the one report of the whole read, complete
+        once the iterator is exhausted.
+
+    Raises
+    ------
+    InputError
+        As :func:`~dctval.io.readers.read_frames`: missing, empty or unreadable file, or no
+        frame at all.
+    """
+    if chunk_frames < 1:
+        raise ValueError("chunk_frames must be positive")
+    path = Path(path)
+    if not path.exists():
+        raise InputError(path, "file not found")
+    if path.is_dir():
+        raise InputError(path, "is a directory, not a log file")
+    if path.stat().st_size == 0:
+        raise InputError(path, "no CAN frames in file (the file is empty)", "byte 0")
+    if streams_natively(path):
+        return _count_backwards(_blf_chunks(path, chunk_frames, progress))
+    return _slices(path, chunk_frames, progress)
+
+
+def _slices(path: Path, chunk_frames: int, progress: bool | None) -> Iterator[FrameTable]:
+    """The fallback: the whole log read at once, handed out in slices."""
+    from dctval.io.readers import read_frames
+
+    table = read_frames(path, progress=progress)  # counts backwards timestamps itself
+    for lo in range(0, len(table), chunk_frames):
+        yield table.select(slice(lo, lo + chunk_frames))
+
+
+def _count_backwards(chunks: Iterator[FrameTable]) -> Iterator[FrameTable]:
+    """Count timestamps smaller than their predecessor, across chunk boundaries too.
+
+    The same count and positions (``frame <index in the file>``) as
+    :func:`dctval.io.readers.count_backwards` on the whole table.
+    """
+    last = None
+    offset = 0
+    positions = 0
+    report = None
+    total = 0
+    for chunk in chunks:
+        report = chunk.report
+        t = chunk.timestamp
+        if t.size:
+            back = np.flatnonzero(np.diff(t) < 0) + 1
+            if last is not None and t[0] < last:
+                back = np.concatenate([[0], back])
+            for i in back[: max(0, 10 - positions)].tolist():
+                prev = t[i - 1] if i else last
+                report.problem(f"frame {offset + i}", f"timestamp goes back by "
+                               f"{prev - t[i]:.6f} s (kept)",
+                               None if positions else "timestamps_backwards", 0)
+                positions += 1
+            total += int(back.size)
+            last = t[-1]
+        offset += t.size
+        yield chunk
+    if report is not None and total:
+        report.count("timestamps_backwards", total)
+
+
+def _blf_chunks(path: Path, chunk_frames: int,
+                progress: bool | None) -> Iterator[FrameTable]:
+    """BLF container by container: the one adapter to :mod:`dctval.io.blf`'s internals.
+
+    Uses ``FILE_HEADER``, ``_scan_containers``, ``_inflate``, ``_Filler`` (its ``feed``,
+    ``break_stream``, ``_exact_timestamps`` and ``_count`` and its ``table``/``row``/``stats``
+    fields), ``_count_missing_objects``, ``_nothing_read`` and the constants, exactly as
+    :func:`dctval.io.blf.parse_blf` uses them, so that every count equals the whole-file
+    read. If the BLF module's internals are renamed, only this function changes.
+    """
+    from can.io.blf import TSystemTime, systemtime_to_timestamp
+
+    from dctval.core.progress import Progress
+    from dctval.io import blf
+    from dctval.io import blf_objects as obj
+
+    report = ReadReport(path=str(path), format="blf")
+    with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as content:
+        size = len(content)
+        if size < blf.FILE_HEADER.size:
+            raise InputError(path, f"not a BLF file: only {size} bytes, shorter than the "
+                             "header", "byte 0")
+        header = blf.FILE_HEADER.unpack_from(content, 0)
+        if header[0] != b"LOGG":
+            raise InputError(path, f"not a BLF file: signature {header[0]!r} instead of "
+                             "b'LOGG'", "byte 0")
+        start_timestamp = systemtime_to_timestamp(cast(TSystemTime, header[14:22]))
+        containers, structure_end = blf._scan_containers(content, header[1], report)
+        lost = max(header[10], structure_end) - size
+        if lost > 0:
+            report.problem(f"byte {size}", f"file truncated: {lost} bytes missing",
+                           "bytes_lost", lost)
+        # room for one chunk plus one container's frames (a 128 KiB container holds ≤ 2731)
+        capacity = chunk_frames + 4096
+        filler = blf._Filler(FrameTable.empty(capacity, report), start_timestamp)
+        frames = 0
+        bar = Progress(size, "read BLF", enabled=progress)
+
+        def cut() -> FrameTable:
+            """The rows filled so far as a chunk; the filler gets a fresh table."""
+            nonlocal frames
+            t, n = filler.table, filler.row
+            chunk = FrameTable(*(getattr(t, c)[:n] for c in _COLUMNS),
+                               data=t.data[:n], report=report)  # type: ignore[misc]
+            filler._exact_timestamps(chunk)
+            filler.big_rows, filler.big_raw, filler.big_ten_us = [], [], []
+            filler.table = FrameTable.empty(capacity, report)
+            filler.row = 0
+            frames += n
+            return chunk
+
+        read_ahead = 8  # containers inflated ahead of the parser (bounded memory)
+        with ThreadPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1))) as pool:
+            pending: deque[tuple[blf.Container, Future[bytes | None]]] = deque()
+            queue = iter(containers)
+            while True:
+                while len(pending) < read_ahead:
+                    c = next(queue, None)
+                    if c is None:
+                        break
+                    pending.append((c, pool.submit(blf._inflate, content, c)))
+                if not pending:
+                    break
+                c, future = pending.popleft()
+                payload = future.result()
+                bar.update(c.end - c.offset)
+                if payload is None:
+                    if c.method in (blf.NO_COMPRESSION, blf.ZLIB_DEFLATE):
+                        report.problem(f"byte {c.offset}", "corrupt zlib container skipped "
+                                       f"({c.size} bytes of objects lost)",
+                                       "corrupt_containers")
+                    else:
+                        report.problem(f"byte {c.offset}", "unsupported compression method "
+                                       f"{c.method}: container skipped ({c.size} bytes of "
+                                       "objects lost)", "unsupported_compression")
+                    report.count("container_bytes_skipped", c.size)
+                    filler.break_stream(f"byte {c.offset}")
+                    continue
+                if c.truncated:
+                    report.count("truncated_containers")
+                resyncs = filler.stats[obj.ST_RESYNCS]
+                skipped = filler.stats[obj.ST_SKIPPED_BYTES]
+                filler.feed(payload)
+                if filler.stats[obj.ST_RESYNCS] > resyncs:
+                    where = f"byte {c.offset}"
+                    message = ("object stream out of step in this container: skipped "
+                               f"{filler.stats[obj.ST_SKIPPED_BYTES] - skipped} bytes to the "
+                               "next object")
+                    report.problem(where, message)
+                    report.first.setdefault("resyncs", (where, message))
+                if filler.row >= chunk_frames:
+                    yield cut()
+        bar.update(size - bar.done)
+        bar.close()
+        filler.break_stream("end")
+        last = cut() if filler.row else None
+        filler.row = frames          # _count reports the frames of the whole file
+        filler._count(report)
+        blf._count_missing_objects(report, declared_objects=header[12])
+        if frames == 0:
+            raise blf._nothing_read(path, report)
+        if last is not None:
+            yield last
+
