@@ -8,8 +8,10 @@ first position and the count. Then the channels as the log names them (``CAN1``,
 ``bus 0``) with their frame counts, frames read and decoded, error and remote frames, unknown
 ids (the top ones with counts), DLC mismatches, the reader's counts and first problems with
 their positions, and one line per signal with its sample count, rate [Hz] and time span [s].
-``-o`` writes the decoded signals as CSV, Parquet or MF4
-(:func:`dctval.io.writers.write_recording`); a bad ``-o`` fails before the log is read.
+``-o`` writes the decoded signals as CSV, Parquet or MF4, decoded chunk by chunk in bounded
+memory (:func:`dctval.io.stream_decode.decode_to_file`, the same file as
+:func:`dctval.io.writers.write_recording` would write; ``--bus-dbc`` decodes in memory); a bad
+``-o`` fails before the log is read.
 ``--fail-on-warning`` makes any warning exit with code 1 (for CI).
 """
 
@@ -58,8 +60,13 @@ def _fmt_count(n: int) -> str:
     return f"{n:,}".replace(",", " ")
 
 
-def summary_lines(rec) -> list[str]:
-    """The human-readable summary of a decoded Recording, one string per line."""
+def summary_lines(rec, *, warnings: list[str] | None = None,
+                  table: list[str] | None = None) -> list[str]:
+    """The human-readable summary of a decoded Recording, one string per line.
+
+    ``warnings`` and ``table`` replace the data warnings and the signal table (a streamed
+    decode computes both from its whole-log statistics, see :func:`stream_lines`).
+    """
     from dctval.core.channels import bus_label
     from dctval.io.data_warnings import data_warnings
 
@@ -71,7 +78,8 @@ def summary_lines(rec) -> list[str]:
         bus = (f"  (channel {bus_label(entry['channel'], extra.get('format'))})"
                if entry.get("channel") is not None else "")
         lines.append(f"dbc:      {entry['path']}{bus}")
-    lines.extend(f"WARNING   {w}" for w in data_warnings(rec))
+    lines.extend(f"WARNING   {w}" for w in (data_warnings(rec) if warnings is None
+                                            else warnings))
     per_channel = extra.get("channels") or {}
     if any(ch >= 0 for ch in per_channel):
         fmt = extra.get("format")
@@ -114,22 +122,28 @@ def summary_lines(rec) -> list[str]:
     if len(problems) > TOP_PROBLEMS:
         lines.append(f"  … {len(problems) - TOP_PROBLEMS} more problems")
     lines.append("")
-    lines.extend(signal_table(rec))
+    lines.extend(signal_table(rec) if table is None else table)
     return lines
 
 
 def signal_table(rec) -> list[str]:
     """One line per signal: name, unit, samples, median rate [Hz], time span [s]."""
-    t0 = rec.metadata.start_time
-    rows = [("signal", "unit", "samples", "rate [Hz]", "from [s]", "to [s]", "")]
+    stats = []
     for s in rec:
         n = len(s)
-        rate = s.sample_rate
-        span = (f"{s.t[0] - t0:.3f}", f"{s.t[-1] - t0:.3f}") if n else ("-", "-")
-        flag = ""
-        if s.out_of_range is not None and s.out_of_range.any():
-            flag = f"{int(s.out_of_range.sum())} out of range"
-        rows.append((s.name, s.unit or "-", str(n),
+        bad = int(s.out_of_range.sum()) if s.out_of_range is not None else 0
+        stats.append((s.name, s.unit, n, s.sample_rate, s.t[0] if n else 0.0,
+                      s.t[-1] if n else 0.0, bad))
+    return _table(stats, rec.metadata.start_time)
+
+
+def _table(stats: list[tuple], t0: float) -> list[str]:
+    """The signal table of (name, unit, samples, rate [Hz], first [s], last [s], out of range)."""
+    rows = [("signal", "unit", "samples", "rate [Hz]", "from [s]", "to [s]", "")]
+    for name, unit, n, rate, first, last, bad in stats:
+        span = (f"{first - t0:.3f}", f"{last - t0:.3f}") if n else ("-", "-")
+        flag = f"{bad} out of range" if bad else ""
+        rows.append((name, unit or "-", str(n),
                      f"{rate:.1f}" if rate == rate else "-", *span, flag))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     right = {2, 3, 4, 5}
@@ -138,9 +152,35 @@ def signal_table(rec) -> list[str]:
         cells = [cell.rjust(w) if i in right else cell.ljust(w)
                  for i, (cell, w) in enumerate(zip(r, widths))]
         out.append("  ".join(cells).rstrip())
-    out.append(f"{len(rec)} signals; times relative to the first frame at "
+    out.append(f"{len(stats)} signals; times relative to the first frame at "
                f"{t0:.6f} s")
     return out
+
+
+def stream_lines(result) -> list[str]:
+    """The summary of a streamed decode (:class:`dctval.io.stream_decode.StreamResult`).
+
+    The same lines as :func:`summary_lines`; the signal table and the out-of-range warning
+    come from the whole log's statistics, the unit and quantity warnings from the first
+    samples of each signal.
+    """
+    from dctval.io.data_warnings import OUT_OF_RANGE_WARNING, _names, data_warnings
+
+    sketch = result.sketch  # its signals carry no out-of-range masks: judged below
+    warnings = data_warnings(sketch)
+    bad = sorted(((st.out_of_range / st.samples, name)
+                  for name, st in result.signals.items()
+                  if st.samples and st.out_of_range / st.samples > OUT_OF_RANGE_WARNING),
+                 key=lambda x: (-x[0], x[1]))
+    if bad:
+        path = sketch.metadata.source_file or "<frames>"
+        warnings.append(f"{path}: {len(bad)} signal(s) with more than "
+                        f"{OUT_OF_RANGE_WARNING:.0%} of their samples outside the DBC's "
+                        "[min, max]: " + _names([f"{name} ({share:.0%})" for share, name in bad])
+                        + ": is it the DBC of this bus?")
+    table = _table([(name, st.unit, st.samples, st.rate, st.first, st.last, st.out_of_range)
+                    for name, st in result.signals.items()], sketch.metadata.start_time)
+    return summary_lines(sketch, warnings=warnings, table=table)
 
 
 def _bus_dbcs(args: argparse.Namespace):
@@ -179,6 +219,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         dbc_paths, channel_map = resolve_dbc_and_map(args.dbc, args.map)
         dbc = load_dbc(dbc_paths)
+    if out is not None and not args.bus_dbc:
+        return _run_streamed(args, dbc, channel_map)
     frames = read_frames(args.log)
     rec = decode(frames, dbc, channel_map=channel_map, channel=args.channel)
     print("\n".join(summary_lines(rec)))
@@ -186,5 +228,19 @@ def run(args: argparse.Namespace) -> int:
         write_recording(rec, out)
         print(f"wrote {out}")
     if args.fail_on_warning and data_warnings(rec):
+        return 1
+    return 0
+
+
+def _run_streamed(args: argparse.Namespace, dbc, channel_map) -> int:
+    """``decode LOG -o OUT``: decode chunk by chunk into OUT in bounded memory."""
+    from dctval.io.stream_decode import decode_to_file
+
+    result = decode_to_file(args.log, dbc, args.output, channel_map=channel_map,
+                            channel=args.channel)
+    lines = stream_lines(result)
+    print("\n".join(lines))
+    print(f"wrote {result.output}")
+    if args.fail_on_warning and any(line.startswith("WARNING") for line in lines):
         return 1
     return 0

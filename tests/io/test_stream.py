@@ -189,3 +189,21 @@ def test_text_logs_stream_through_the_fallback(tmp_path, db) -> None:
 def test_no_segment_files_left_behind(tmp_path, long_blf, db) -> None:
     decode_to_file(long_blf, db, tmp_path / "out.parquet", chunk_frames=1000)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.parquet"]
+
+
+def test_decode_o_prints_the_in_memory_summary(tmp_path, long_blf, capsys) -> None:
+    """``decode LOG -o OUT`` streams; its summary is the one ``decode LOG`` prints."""
+    from dctval.cli import main
+
+    dbc = tmp_path / "stream.dbc"
+    dbc.write_text(DBC)
+    assert main(["decode", str(long_blf), "--dbc", str(dbc)]) == 0
+    in_memory = capsys.readouterr().out.splitlines()
+    out = tmp_path / "out.parquet"
+    assert main(["decode", str(long_blf), "--dbc", str(dbc), "-o", str(out)]) == 0
+    streamed = capsys.readouterr().out.splitlines()
+    assert streamed[-1] == f"wrote {out}"
+    assert streamed[:-1] == in_memory
+    assert any(line.startswith("WARNING") and "shorter" in line for line in streamed)
+    assert main(["decode", str(long_blf), "--dbc", str(dbc), "-o", str(out),
+                 "--fail-on-warning"]) == 1
