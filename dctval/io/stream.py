@@ -31,8 +31,9 @@ from dctval.io.frames import FrameTable, ReadReport
 
 __all__ = ["DEFAULT_CHUNK_FRAMES", "frame_chunks", "streams_natively"]
 
-#: Frames per chunk by default: ~30 MB of frame columns, ~100 MB with the decoded wide table.
-DEFAULT_CHUNK_FRAMES = 1 << 18
+#: Frames per chunk by default: ~6 MB of frame columns; the export's wide table of a chunk
+#: takes 8 B per row and column on top (~40 MB for 80 signals).
+DEFAULT_CHUNK_FRAMES = 1 << 16
 
 _COLUMNS = ("timestamp", "channel", "arbitration_id", "is_extended", "is_fd", "is_remote",
             "is_error", "dlc")

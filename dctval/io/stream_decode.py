@@ -288,6 +288,7 @@ def _chunk_columns(rec: Recording, dbc: Any, start: float, columns: dict[Key, _C
     positions = {m.name: {s.name: i for i, s in enumerate(m.signals)} for m in dbc.messages}
     frame_ids = {m.name: (int(m.frame_id), bool(m.is_extended_frame)) for m in dbc.messages}
     out: dict[Key, tuple[np.ndarray, np.ndarray]] = {}
+    relative: dict[int, np.ndarray] = {}  # a message's signals share their time array
     raw_signals = list(rec)
     for raw, exported in zip(raw_signals, export_signals(rec)):
         src = raw.source
@@ -312,7 +313,10 @@ def _chunk_columns(rec: Recording, dbc: Any, start: float, columns: dict[Key, _C
             sketch[key] = Signal(name=raw.name, t=raw.t[:SKETCH_SAMPLES].copy(),
                                  values=np.asarray(raw.values)[:SKETCH_SAMPLES].copy(),
                                  unit=raw.unit, choices=raw.choices, source=raw.source)
-        out[key] = (exported.t - start, np.asarray(exported.values, np.float64))
+        t = relative.get(id(exported.t))
+        if t is None:
+            t = relative[id(exported.t)] = exported.t - start
+        out[key] = (t, np.asarray(exported.values, np.float64))
     return out
 
 
@@ -366,10 +370,14 @@ def _metadata(log_path: Path, start: float | None, totals: _Totals, report, hash
 
 # -- sinks -------------------------------------------------------------------------------------
 def _wide(rows: dict[Key, tuple[np.ndarray, np.ndarray]], keys: list[Key]):
-    """One chunk as (sorted unique times, {key: float64 column with NaN where no sample}).
+    """One chunk as sorted unique times and an iterator of (key, Arrow column or ``None``).
 
-    Per signal the first sample of a repeated time is kept, as the in-memory export does.
+    Per signal the first sample of a repeated time is kept, as the in-memory export does;
+    a NaN value becomes null, as ``pyarrow.Table.from_pandas`` makes it. Columns are built
+    one at a time (zero-copy into Arrow) so that a chunk's memory is its Arrow table only.
     """
+    import pyarrow as pa
+
     uniq: dict[Key, tuple[np.ndarray, np.ndarray]] = {}
     by_t: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for key in keys:
@@ -379,22 +387,45 @@ def _wide(rows: dict[Key, tuple[np.ndarray, np.ndarray]], keys: list[Key]):
         cached = by_t.get(id(t))
         if cached is None:
             tu, idx = np.unique(t, return_index=True)
+            if idx.size == t.size:  # no repeated time (the usual case): nothing to pick
+                idx = None
             cached = by_t[id(t)] = (tu, idx)
-        uniq[key] = (cached[0], v[cached[1]])
-    if not uniq:
-        return np.zeros(0), {}
-    times = np.unique(np.concatenate([tu for tu, _ in {id(x[0]): x for x in uniq.values()}
-                                      .values()]))
-    cols = {}
-    pos_cache: dict[int, np.ndarray] = {}
-    for key, (tu, v) in uniq.items():
-        pos = pos_cache.get(id(tu))
-        if pos is None:
-            pos = pos_cache[id(tu)] = np.searchsorted(times, tu)
-        col = np.full(times.size, np.nan)
-        col[pos] = v
-        cols[key] = col
-    return times, cols
+        uniq[key] = (cached[0], v if cached[1] is None else v[cached[1]])
+    distinct = {id(tu): tu for tu, _ in by_t.values()}
+    times = (np.unique(np.concatenate(list(distinct.values()))) if len(distinct) > 1
+             else next(iter(distinct.values()), np.zeros(0)))
+    n = times.size
+    positions = {k: np.searchsorted(times, tu) for k, tu in distinct.items()}
+    full = {k: pos.size == n for k, pos in positions.items()}
+
+    def columns():
+        for key in keys:
+            if key not in uniq:
+                yield key, None
+                continue
+            tu, v = uniq[key]
+            valid = ~np.isnan(v)
+            if full[id(tu)]:
+                col = np.ascontiguousarray(v, np.float64)
+                mask = valid
+            else:
+                col = np.zeros(n)
+                col[positions[id(tu)]] = v
+                mask = np.zeros(n, bool)
+                mask[positions[id(tu)]] = valid
+            if mask.all():
+                yield key, pa.Array.from_buffers(pa.float64(), n, [None, pa.py_buffer(col)])
+            else:
+                bits = np.packbits(mask, bitorder="little")
+                yield key, pa.Array.from_buffers(pa.float64(), n, [pa.py_buffer(bits),
+                                                                   pa.py_buffer(col)])
+
+    return times, columns()
+
+
+#: Parquet writer options: dictionary encoding costs ~10 % of the write time and saves little
+#: on float columns of decoded signals.
+PARQUET_OPTIONS = {"use_dictionary": False}
 
 
 class _ParquetSpool:
@@ -406,6 +437,23 @@ class _ParquetSpool:
         self.files: list[tuple[Path, list[Key], dict[Key, str]]] = []
         self.writer = None
         self.keys: list[Key] = []
+        # Parquet encoding releases the GIL: one thread writes chunk k while chunk k+1 is
+        # read and decoded; at most one table waits (bounded memory).
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="dctval-parquet")
+        self.pending = None
+
+    def _wait(self) -> None:
+        if self.pending is not None:
+            pending, self.pending = self.pending, None
+            pending.result()
+
+    def _close_writer(self) -> None:
+        self._wait()
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
 
     def _segment_path(self, k: int) -> Path:
         return self.tmp.with_name(f"{self.tmp.name}.seg{k}.parquet")
@@ -420,8 +468,7 @@ class _ParquetSpool:
         new = [k for k in rows if k not in self.keys]
         if new or self.writer is None or any(self.files[-1][2][k] != names[k]
                                              for k in self.keys):
-            if self.writer is not None:
-                self.writer.close()
+            self._close_writer()
             self.keys = sorted(set(self.keys) | set(rows), key=lambda k: order[k])
             path = self._segment_path(self.segments)
             self.segments += 1
@@ -430,21 +477,19 @@ class _ParquetSpool:
             schema = pa.schema([pa.field("time [s]", pa.float64())]
                                + [pa.field(seg_names[k], pa.float64()) for k in self.keys],
                                metadata={b"dctval": json.dumps(meta).encode()})
-            self.writer = pq.ParquetWriter(path, schema)
-        times, cols = _wide(rows, self.keys)
+            self.writer = pq.ParquetWriter(path, schema, **PARQUET_OPTIONS)
+        times, columns = _wide(rows, self.keys)
         arrays = [pa.array(times)]
-        for k in self.keys:
-            col = cols.get(k)
-            arrays.append(pa.nulls(times.size, pa.float64()) if col is None
-                          else pa.array(col, from_pandas=True))
-        self.writer.write_table(pa.Table.from_arrays(arrays, schema=self.writer.schema))
+        for _, col in columns:
+            arrays.append(pa.nulls(times.size, pa.float64()) if col is None else col)
+        table = pa.Table.from_arrays(arrays, schema=self.writer.schema)
+        self._wait()
+        self.pending = self.pool.submit(self.writer.write_table, table)
 
     def finish(self, final: list[Key], names: dict[Key, str], meta: dict, suffix: str) -> None:
         import pyarrow as pa
 
-        if self.writer is not None:
-            self.writer.close()
-            self.writer = None
+        self._close_writer()
         schema = pa.schema([pa.field("time [s]", pa.float64())]
                            + [pa.field(names[k], pa.float64()) for k in final])
         schema = schema.with_metadata({b"dctval": json.dumps(meta).encode()})
@@ -479,7 +524,7 @@ class _ParquetSpool:
         import pyarrow.parquet as pq
 
         names = dict(zip(final, schema.names[1:]))
-        with pq.ParquetWriter(self.tmp, schema) as writer:
+        with pq.ParquetWriter(self.tmp, schema, **PARQUET_OPTIONS) as writer:
             for table in self._tables(final, names):
                 writer.write_table(table.cast(schema))
 
@@ -502,9 +547,10 @@ class _ParquetSpool:
                              index=pd.Index([], name="time [s]")).to_csv(fh)
 
     def close(self) -> None:
-        if self.writer is not None:
-            self.writer.close()
-            self.writer = None
+        try:
+            self._close_writer()
+        finally:
+            self.pool.shutdown()
         for path, _, _ in self.files:
             try:
                 os.unlink(path)
