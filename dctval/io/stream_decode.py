@@ -398,27 +398,36 @@ def _wide(rows: dict[Key, tuple[np.ndarray, np.ndarray]], keys: list[Key]):
     positions = {k: np.searchsorted(times, tu) for k, tu in distinct.items()}
     full = {k: pos.size == n for k, pos in positions.items()}
 
+    bitmaps: dict[int, Any] = {}  # per time array: validity of its rows (all values valid)
+
+    def bitmap(tu: np.ndarray):
+        if id(tu) not in bitmaps:
+            mask = np.zeros(n, bool)
+            mask[positions[id(tu)]] = True
+            bitmaps[id(tu)] = pa.py_buffer(np.packbits(mask, bitorder="little"))
+        return bitmaps[id(tu)]
+
     def columns():
         for key in keys:
             if key not in uniq:
                 yield key, None
                 continue
             tu, v = uniq[key]
-            valid = ~np.isnan(v)
+            has_nan = bool(np.isnan(v).any())
             if full[id(tu)]:
                 col = np.ascontiguousarray(v, np.float64)
-                mask = valid
+                bits = None
             else:
-                col = np.zeros(n)
+                # slots of rows without a sample stay uninitialised: they are null, and
+                # Parquet stores no value for a null
+                col = np.empty(n)
                 col[positions[id(tu)]] = v
+                bits = bitmap(tu)
+            if has_nan:  # a NaN value becomes null too (as from_pandas makes it)
                 mask = np.zeros(n, bool)
-                mask[positions[id(tu)]] = valid
-            if mask.all():
-                yield key, pa.Array.from_buffers(pa.float64(), n, [None, pa.py_buffer(col)])
-            else:
-                bits = np.packbits(mask, bitorder="little")
-                yield key, pa.Array.from_buffers(pa.float64(), n, [pa.py_buffer(bits),
-                                                                   pa.py_buffer(col)])
+                mask[positions[id(tu)]] = ~np.isnan(v)
+                bits = pa.py_buffer(np.packbits(mask, bitorder="little"))
+            yield key, pa.Array.from_buffers(pa.float64(), n, [bits, pa.py_buffer(col)])
 
     return times, columns()
 
