@@ -263,9 +263,9 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
         as one set (:func:`dctval.report.write_outputs`).
     """
     from dctval import __version__
+    from dctval.app.long_log import load_log, long_log_note
     from dctval.core.progress import Progress
     from dctval.io.data_warnings import data_warnings
-    from dctval.io.decode import load_recording
     from dctval.launch.detect import detect_launches
     from dctval.validate.tolerances import load_tolerances
 
@@ -288,7 +288,7 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     timings: dict[str, float] = {}
     tic = time.perf_counter()
     dbc_paths = _dbc_list(dbc)
-    rec = load_recording(log_path, dbc_paths, channel_map, progress=progress)
+    rec = load_log(log_path, dbc_paths, channel_map, progress=progress)  # whole when short
     timings["decode"] = time.perf_counter() - tic
 
     result = CompareResult(log=str(log_path), log_sha256=rec.metadata.sha256
@@ -298,6 +298,8 @@ def compare_log(log_path: str | PathLike[str], *, dbc: Any = None, channel_map: 
     result.counts = {k: int(v) for k, v in rec.metadata.counts.items()}
     result.data_warnings = data_warnings(rec)
     result.notes.extend(f"data lost or doubtful: {line}" for line in result.data_warnings)
+    if (note := long_log_note(rec)) is not None:
+        result.notes.append(note)
     result.provenance = {
         "dctval_version": __version__,
         "command": command if command is not None else " ".join(sys.argv),

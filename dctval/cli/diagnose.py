@@ -60,15 +60,15 @@ def run(args: argparse.Namespace) -> int:
     import warnings
 
     from dctval.app.diagnosis import diagnose
+    from dctval.app.long_log import load_log
     from dctval.core.errors import InputError
     from dctval.io.data_warnings import data_warnings
-    from dctval.io.decode import load_recording
     from dctval.launch.detect import detect_launches
     from dctval.launch.kpis import launch_kpis
 
     if not args.log.is_file():
         raise InputError(args.log, "log file not found")
-    rec = load_recording(args.log, args.dbc, args.map)
+    rec = load_log(args.log, args.dbc, args.map)  # launch windows only for a long log
     lost = data_warnings(rec)
     launches = detect_launches(rec)
     with warnings.catch_warnings():
