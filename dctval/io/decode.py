@@ -54,11 +54,12 @@ def _group_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarr
     """Unique keys, their counts and the row indices of each (in file order)."""
     if keys.size == 0:
         return keys, np.zeros(0, np.int64), []
-    if int(keys.max()) < 1 << 16:  # 11-bit ids on one channel: counting sort, no hashing
-        small = keys.astype(np.uint16)
+    high = int(keys.min()) >> 16
+    if int(keys.max()) >> 16 == high:  # 11-bit ids on one channel: counting sort, no hashing
+        small = keys.astype(np.uint16)  # the low 16 bits; the high bits are the same in all
         counts_all = np.bincount(small)
-        uniques = np.flatnonzero(counts_all).astype(np.uint64)
-        counts = counts_all[uniques.astype(np.int64)]
+        uniques = np.flatnonzero(counts_all).astype(np.uint64) | np.uint64(high << 16)
+        counts = counts_all[np.flatnonzero(counts_all)]
         order = np.argsort(small, kind="stable")
     else:
         import pandas as pd
