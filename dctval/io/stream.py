@@ -124,6 +124,20 @@ def _count_backwards(chunks: Iterator[FrameTable]) -> Iterator[FrameTable]:
         report.count("timestamps_backwards", total)
 
 
+def _release(content: mmap.mmap, end: int) -> None:
+    """Drop the mapped pages before byte ``end`` from this process's memory.
+
+    They were read once; without this the resident set would grow with the file (the page
+    cache keeps them for other readers either way). No-op where ``madvise`` is missing.
+    """
+    advice = getattr(mmap, "MADV_DONTNEED", None)
+    if advice is None or not hasattr(content, "madvise"):
+        return
+    length = end - end % mmap.PAGESIZE
+    if length > 0:
+        content.madvise(advice, 0, length)
+
+
 def _blf_chunks(path: Path, chunk_frames: int,
                 progress: bool | None) -> Iterator[FrameTable]:
     """BLF container by container: the one adapter to :mod:`dctval.io.blf`'s internals.
@@ -151,7 +165,14 @@ def _blf_chunks(path: Path, chunk_frames: int,
             raise InputError(path, f"not a BLF file: signature {header[0]!r} instead of "
                              "b'LOGG'", "byte 0")
         start_timestamp = systemtime_to_timestamp(cast(TSystemTime, header[14:22]))
+        # the scan reads one header per container: no read-ahead of the payloads between
+        # (which would make the whole file resident), and nothing kept mapped after it
+        if hasattr(mmap, "MADV_RANDOM") and hasattr(content, "madvise"):
+            content.madvise(mmap.MADV_RANDOM)
         containers, structure_end = blf._scan_containers(content, header[1], report)
+        _release(content, size)
+        if hasattr(mmap, "MADV_SEQUENTIAL") and hasattr(content, "madvise"):
+            content.madvise(mmap.MADV_SEQUENTIAL)
         lost = max(header[10], structure_end) - size
         if lost > 0:
             report.problem(f"byte {size}", f"file truncated: {lost} bytes missing",
@@ -215,6 +236,7 @@ def _blf_chunks(path: Path, chunk_frames: int,
                     report.problem(where, message)
                     report.first.setdefault("resyncs", (where, message))
                 if filler.row >= chunk_frames:
+                    _release(content, c.end)
                     yield cut()
         bar.update(size - bar.done)
         bar.close()
