@@ -85,15 +85,43 @@ def write_blf(path: Path, n: int, seed: int = 0, block: int = 1 << 20) -> None:
 
 
 def run_child(argv: list[str]) -> tuple[float, float, int]:
-    """Run ``argv``; (wall time [s], peak RSS [MB], exit code) from ``os.wait4``."""
+    """Run ``argv``; (wall time [s], peak RSS [MB], exit code) from ``os.wait4``.
+
+    The child's CPU time (user + system) [s] is kept in :data:`LAST_CPU`."""
     env = dict(os.environ)
     start = time.perf_counter()
     child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, env=env)
     _, status, usage = os.wait4(child.pid, 0)
     wall = time.perf_counter() - start
     child.returncode = os.waitstatus_to_exitcode(status)
+    LAST_CPU[0] = usage.ru_utime + usage.ru_stime
     return wall, usage.ru_maxrss / 1024.0, child.returncode
 
+
+LAST_CPU = [0.0]
+
+#: In one process, after a warm-up: where the time goes (read; read + decode; the whole
+#: streamed export), wall and CPU time [s].
+BREAKDOWN = """
+import sys, time
+from dctval.io.decode import _decode, load_dbc
+from dctval.io.stream import frame_chunks
+from dctval.io.stream_decode import decode_to_file
+log, warm, dbc, out = sys.argv[1:5]
+db = load_dbc(dbc)
+decode_to_file(warm, db, out)
+def clock(label, work):
+    w, c = time.perf_counter(), time.process_time()
+    n = work()
+    w, c = time.perf_counter() - w, time.process_time() - c
+    print(f"  in process, {label:22s}: {n / w / 1e6:5.2f} M frames/s ({w:.2f} s wall, "
+          f"{c:.2f} s CPU)", flush=True)
+clock("read (chunks)", lambda: sum(len(c) for c in frame_chunks(log)))
+clock("read + decode (chunks)", lambda: sum(len(c) for c in frame_chunks(log) if _decode(
+    c, db, channel_map=None, channel=None, progress=False, hasher=(None, {}),
+    require_match=False) is not None))
+clock("streamed export", lambda: decode_to_file(log, db, out).metadata.counts["frames_read"])
+"""
 
 IN_MEMORY = """
 import sys
@@ -135,9 +163,14 @@ def main(argv: list[str] | None = None) -> int:
                 return 1
             results.append((n, wall, rss, out.stat().st_size))
             print(f"streamed {n:>10} frames -> {args.suffix}: {n / wall / 1e6:5.2f} M frames/s "
-                  f"({wall:.2f} s), peak RSS {rss:6.0f} MB, output "
-                  f"{out.stat().st_size / 1e6:.0f} MB", flush=True)
+                  f"({wall:.2f} s wall, {LAST_CPU[0]:.2f} s CPU, with ~3 s of imports), "
+                  f"peak RSS {rss:6.0f} MB, output {out.stat().st_size / 1e6:.0f} MB",
+                  flush=True)
             out.unlink()
+            if n == min(args.frames):
+                subprocess.run([sys.executable, "-c", BREAKDOWN, str(log), str(warm), str(dbc),
+                                str(out)], check=True)
+                out.unlink()
             if args.in_memory and n == min(args.frames):
                 wall_m, rss_m, _ = run_child([sys.executable, "-c", IN_MEMORY, str(log),
                                               str(dbc), str(out)])
