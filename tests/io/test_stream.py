@@ -207,3 +207,42 @@ def test_decode_o_prints_the_in_memory_summary(tmp_path, long_blf, capsys) -> No
     assert any(line.startswith("WARNING") and "shorter" in line for line in streamed)
     assert main(["decode", str(long_blf), "--dbc", str(dbc), "-o", str(out),
                  "--fail-on-warning"]) == 1
+
+
+@pytest.mark.parametrize("cut", [0.37, 0.81])
+def test_a_truncated_blf_streams_with_the_whole_reads_counts(tmp_path, long_blf, cut) -> None:
+    """Cut mid-container: the chunks keep the same frames and report the same losses."""
+    path = tmp_path / "cut.blf"
+    raw = long_blf.read_bytes()
+    path.write_bytes(raw[: int(len(raw) * cut)])
+    whole = read_frames(path)
+    chunks = list(frame_chunks(path, chunk_frames=1000))
+    _table_equal(FrameTable.concat(chunks), whole)
+    report = chunks[0].report
+    assert report.counts == whole.report.counts
+    assert report.counts["bytes_lost"] > 0
+    assert report.first == whole.report.first
+
+
+def test_one_channel_streams_as_decode_of_that_channel(tmp_path, long_blf, db) -> None:
+    rec = decode(read_frames(long_blf), db, channel=1)
+    expected = write_recording(rec, tmp_path / "memory.parquet")
+    result = decode_to_file(long_blf, db, tmp_path / "stream.parquet", channel=1,
+                            chunk_frames=1500)
+    pd.testing.assert_frame_equal(pd.read_parquet(result.output), pd.read_parquet(expected))
+    assert result.metadata.counts["other_channel"] == rec.metadata.counts["other_channel"] > 0
+
+
+def test_a_dbc_of_another_bus_fails_as_in_memory(tmp_path, long_blf) -> None:
+    from dctval.core.errors import InputError
+
+    other = cantools.database.load_string(
+        'VERSION ""\nNS_ :\nBS_:\nBU_: X\nBO_ 1 OTHER: 8 X\n SG_ A : 0|8@1+ (1,0) [0|255] "" X\n',
+        "dbc")
+    with pytest.raises(InputError) as memory:
+        decode(read_frames(long_blf), other)
+    with pytest.raises(InputError) as streamed:
+        decode_to_file(long_blf, other, tmp_path / "out.parquet", chunk_frames=1000)
+    assert "matches none of the" in str(streamed.value)
+    assert str(streamed.value).split("ids in")[0] == str(memory.value).split("ids in")[0]
+    assert not list(tmp_path.iterdir())  # nothing written, no segment left
