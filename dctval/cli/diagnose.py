@@ -57,10 +57,10 @@ def _one_based(peak: dict) -> dict:
 def run(args: argparse.Namespace) -> int:
     """Decode, detect, compute, print."""
     from dctval.app.diagnosis import analyse_launches, diagnose, load_drive_ratios
+    from dctval.app.long_log import load_log
     from dctval.cli._common import check_output_folder
     from dctval.core.errors import InputError
     from dctval.io.data_warnings import data_warnings
-    from dctval.io.decode import load_recording
     from dctval.launch.results import kpi_unit
     from dctval.report.encoding import dumps
     from dctval.report.units import display_unit, fmt_display
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(args.log, "log file not found")
     check_output_folder(args.plot)
     ratios = load_drive_ratios(args.params) if args.params is not None else None
-    rec = load_recording(args.log, args.dbc, args.map)
+    rec = load_log(args.log, args.dbc, args.map)  # launch windows only for a long log
     lost = data_warnings(rec)
     analysis = analyse_launches(rec, ratios)
     launches, table, shifts = analysis.launches, analysis.kpis, analysis.shifts

@@ -54,11 +54,12 @@ def _group_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarr
     """Unique keys, their counts and the row indices of each (in file order)."""
     if keys.size == 0:
         return keys, np.zeros(0, np.int64), []
-    if int(keys.max()) < 1 << 16:  # 11-bit ids on one channel: counting sort, no hashing
-        small = keys.astype(np.uint16)
+    high = int(keys.min()) >> 16
+    if int(keys.max()) >> 16 == high:  # 11-bit ids on one channel: counting sort, no hashing
+        small = keys.astype(np.uint16)  # the low 16 bits; the high bits are the same in all
         counts_all = np.bincount(small)
-        uniques = np.flatnonzero(counts_all).astype(np.uint64)
-        counts = counts_all[uniques.astype(np.int64)]
+        uniques = np.flatnonzero(counts_all).astype(np.uint64) | np.uint64(high << 16)
+        counts = counts_all[np.flatnonzero(counts_all)]
         order = np.argsort(small, kind="stable")
     else:
         import pandas as pd
@@ -165,8 +166,13 @@ def channel_counts(frames: FrameTable) -> dict[int, int]:
 
 
 def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel: int | None,
-            progress: bool | None, hasher) -> Recording:
-    """:func:`decode` with one database; ``hasher`` from :func:`_hash_in_background`."""
+            progress: bool | None, hasher, require_match: bool = True) -> Recording:
+    """:func:`decode` with one database; ``hasher`` from :func:`_hash_in_background`.
+
+    ``require_match=False`` decodes one chunk of a longer log
+    (:mod:`dctval.io.stream_decode`): a chunk without any frame of the DBC or of the channel
+    is no error there (the whole log's check is the caller's).
+    """
     from dctval.core.progress import Progress
 
     if isinstance(dbc, (str, PathLike, list, tuple)):
@@ -182,7 +188,7 @@ def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel:
     if channel is not None:
         on_channel = frames.channel == channel
         counts["other_channel"] = int(np.count_nonzero(usable & ~on_channel))
-        if counts["other_channel"] and not np.any(usable & on_channel):
+        if require_match and counts["other_channel"] and not np.any(usable & on_channel):
             present = np.unique(frames.channel[usable])
             fmt = report.format
             raise InputError(log_name, f"no data frames on channel {bus_label(channel, fmt)}; "
@@ -217,7 +223,7 @@ def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel:
             continue
         matched.append((message, ch, rows if every else rows_usable[rows]))
     n_ids = len({(int(k) & 0x1FFFFFFFF) for k in uniques})
-    if n_ids and not matched:
+    if require_match and n_ids and not matched:
         top = sorted(unknown.items(), key=lambda kv: (-kv[1], kv[0]))[:5]
         raise InputError(dbc_label(dbc), f"matches none of the {n_ids} frame ids in {log_name} "
                          "(is it the DBC of this bus?); the log's busiest ids: "
