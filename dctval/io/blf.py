@@ -201,44 +201,7 @@ def parse_blf(
             in_flight -= in_flight_size(c)
             payload, status = future.result()
             bar.update(c.end - c.offset)
-            if status == "oversized":
-                report.problem(f"byte {c.offset}", f"container inflates beyond "
-                               f"{MAX_CONTAINER >> 20} MiB (declares {c.size} bytes): skipped",
-                               "oversized_containers")
-                filler.break_stream(f"byte {c.offset}")
-                continue
-            if payload is None:
-                if c.method in (NO_COMPRESSION, ZLIB_DEFLATE):
-                    report.problem(f"byte {c.offset}", "corrupt zlib container skipped "
-                                   f"({c.size} bytes of objects lost)", "corrupt_containers")
-                else:
-                    report.problem(f"byte {c.offset}",
-                                   f"unsupported compression method {c.method}: container "
-                                   f"skipped ({c.size} bytes of objects lost)",
-                                   "unsupported_compression")
-                report.count("container_bytes_skipped", c.size)
-                filler.break_stream(f"byte {c.offset}")
-                continue
-            if c.truncated:
-                report.count("truncated_containers")
-            elif status == "short" or (c.method == ZLIB_DEFLATE and len(payload) != c.size):
-                report.problem(f"byte {c.offset}", f"container holds {len(payload)} bytes, "
-                               f"declares {c.size}", "container_size_mismatch")
-            before = filler.stats.copy()
-            filler.feed(payload)
-            where = f"byte {c.offset}"
-            if filler.stats[obj.ST_RESYNCS] > before[obj.ST_RESYNCS]:
-                skipped = filler.stats[obj.ST_SKIPPED_BYTES] - before[obj.ST_SKIPPED_BYTES]
-                message = ("object stream out of step in this container: skipped "
-                           f"{skipped} bytes to the next object")
-                report.problem(where, message)  # counted as resyncs from the parser's stats
-                report.first.setdefault("resyncs", (where, message))
-            for stat, name, what in ((obj.ST_OVERSIZED, "oversized_objects",
-                                      "object(s) with an impossible size in this container"),
-                                     (obj.ST_BAD_SIZE, "bad_object_size",
-                                      "object(s) smaller than a header in this container")):
-                if filler.stats[stat] > before[stat] and name not in report.first:
-                    report.first[name] = (where, f"{filler.stats[stat] - before[stat]} {what}")
+            feed_container(report, filler, c, payload, status)
     bar.update(size - bar.done)  # header, padding and skipped objects
     bar.close()
     filler.break_stream("end")
@@ -247,6 +210,52 @@ def parse_blf(
     if len(result) == 0:
         raise _nothing_read(path, report)
     return result
+
+
+def feed_container(report: ReadReport, filler: _Filler, c: Container, payload: bytes | None,
+                   status: str) -> None:
+    """Feed one inflated container (:func:`~dctval.io.blf_containers.inflate`'s ``payload``
+    and ``status``) into ``filler``, counting what it loses: skipped containers, size
+    mismatches, resyncs, impossible object sizes. Shared by :func:`parse_blf` and the
+    streamed reader (:mod:`dctval.io.stream`), so both count alike."""
+    if status == "oversized":
+        report.problem(f"byte {c.offset}", f"container inflates beyond "
+                       f"{MAX_CONTAINER >> 20} MiB (declares {c.size} bytes): skipped",
+                       "oversized_containers")
+        filler.break_stream(f"byte {c.offset}")
+        return
+    if payload is None:
+        if c.method in (NO_COMPRESSION, ZLIB_DEFLATE):
+            report.problem(f"byte {c.offset}", "corrupt zlib container skipped "
+                           f"({c.size} bytes of objects lost)", "corrupt_containers")
+        else:
+            report.problem(f"byte {c.offset}",
+                           f"unsupported compression method {c.method}: container "
+                           f"skipped ({c.size} bytes of objects lost)",
+                           "unsupported_compression")
+        report.count("container_bytes_skipped", c.size)
+        filler.break_stream(f"byte {c.offset}")
+        return
+    if c.truncated:
+        report.count("truncated_containers")
+    elif status == "short" or (c.method == ZLIB_DEFLATE and len(payload) != c.size):
+        report.problem(f"byte {c.offset}", f"container holds {len(payload)} bytes, "
+                       f"declares {c.size}", "container_size_mismatch")
+    before = filler.stats.copy()
+    filler.feed(payload)
+    where = f"byte {c.offset}"
+    if filler.stats[obj.ST_RESYNCS] > before[obj.ST_RESYNCS]:
+        skipped = filler.stats[obj.ST_SKIPPED_BYTES] - before[obj.ST_SKIPPED_BYTES]
+        message = ("object stream out of step in this container: skipped "
+                   f"{skipped} bytes to the next object")
+        report.problem(where, message)  # counted as resyncs from the parser's stats
+        report.first.setdefault("resyncs", (where, message))
+    for stat, name, what in ((obj.ST_OVERSIZED, "oversized_objects",
+                              "object(s) with an impossible size in this container"),
+                             (obj.ST_BAD_SIZE, "bad_object_size",
+                              "object(s) smaller than a header in this container")):
+        if filler.stats[stat] > before[stat] and name not in report.first:
+            report.first[name] = (where, f"{filler.stats[stat] - before[stat]} {what}")
 
 
 #: Counts that say part of a BLF file was not read.

@@ -22,7 +22,7 @@ from collections import deque
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 
@@ -142,17 +142,19 @@ def _blf_chunks(path: Path, chunk_frames: int,
                 progress: bool | None) -> Iterator[FrameTable]:
     """BLF container by container: the one adapter to :mod:`dctval.io.blf`'s internals.
 
-    Uses ``FILE_HEADER``, ``_scan_containers``, ``_inflate``, ``_Filler`` (its ``feed``,
-    ``break_stream``, ``_exact_timestamps`` and ``_count`` and its ``table``/``row``/``stats``
-    fields), ``_count_missing_objects``, ``_nothing_read`` and the constants, exactly as
-    :func:`dctval.io.blf.parse_blf` uses them, so that every count equals the whole-file
-    read. If the BLF module's internals are renamed, only this function changes.
+    Uses ``FILE_HEADER``, :func:`~dctval.io.blf_containers.scan_containers` and
+    :func:`~dctval.io.blf_containers.inflate`, :func:`~dctval.io.blf.feed_container` (the
+    per-container counting :func:`dctval.io.blf.parse_blf` uses too), ``_Filler`` (its
+    ``break_stream``, ``_exact_timestamps`` and ``_count`` and its ``table``/``row`` fields),
+    ``_count_missing_objects``, ``_nothing_read`` and the read-ahead limits, so that every
+    count equals the whole-file read. If the BLF module's internals are renamed, only this
+    function changes.
     """
     from can.io.blf import TSystemTime, systemtime_to_timestamp
 
     from dctval.core.progress import Progress
     from dctval.io import blf
-    from dctval.io import blf_objects as obj
+    from dctval.io.blf_containers import in_flight_size, inflate, scan_containers
 
     report = ReadReport(path=str(path), format="blf")
     with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as content:
@@ -169,7 +171,7 @@ def _blf_chunks(path: Path, chunk_frames: int,
         # (which would make the whole file resident), and nothing kept mapped after it
         if hasattr(mmap, "MADV_RANDOM") and hasattr(content, "madvise"):
             content.madvise(mmap.MADV_RANDOM)
-        containers, structure_end = blf._scan_containers(content, header[1], report)
+        containers, structure_end = scan_containers(content, header[1], report)
         _release(content, size)
         if hasattr(mmap, "MADV_SEQUENTIAL") and hasattr(content, "madvise"):
             content.madvise(mmap.MADV_SEQUENTIAL)
@@ -196,45 +198,25 @@ def _blf_chunks(path: Path, chunk_frames: int,
             frames += n
             return chunk
 
-        read_ahead = 8  # containers inflated ahead of the parser (bounded memory)
         with ThreadPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1))) as pool:
-            pending: deque[tuple[blf.Container, Future[bytes | None]]] = deque()
+            pending: deque[tuple[Any, Future[tuple[bytes | None, str]]]] = deque()
             queue = iter(containers)
+            in_flight = 0
             while True:
-                while len(pending) < read_ahead:
+                while len(pending) < blf.READ_AHEAD and (
+                        not pending or in_flight < blf.READ_AHEAD_BYTES):
                     c = next(queue, None)
                     if c is None:
                         break
-                    pending.append((c, pool.submit(blf._inflate, content, c)))
+                    pending.append((c, pool.submit(inflate, content, c)))
+                    in_flight += in_flight_size(c)
                 if not pending:
                     break
                 c, future = pending.popleft()
-                payload = future.result()
+                in_flight -= in_flight_size(c)
+                payload, status = future.result()
                 bar.update(c.end - c.offset)
-                if payload is None:
-                    if c.method in (blf.NO_COMPRESSION, blf.ZLIB_DEFLATE):
-                        report.problem(f"byte {c.offset}", "corrupt zlib container skipped "
-                                       f"({c.size} bytes of objects lost)",
-                                       "corrupt_containers")
-                    else:
-                        report.problem(f"byte {c.offset}", "unsupported compression method "
-                                       f"{c.method}: container skipped ({c.size} bytes of "
-                                       "objects lost)", "unsupported_compression")
-                    report.count("container_bytes_skipped", c.size)
-                    filler.break_stream(f"byte {c.offset}")
-                    continue
-                if c.truncated:
-                    report.count("truncated_containers")
-                resyncs = filler.stats[obj.ST_RESYNCS]
-                skipped = filler.stats[obj.ST_SKIPPED_BYTES]
-                filler.feed(payload)
-                if filler.stats[obj.ST_RESYNCS] > resyncs:
-                    where = f"byte {c.offset}"
-                    message = ("object stream out of step in this container: skipped "
-                               f"{filler.stats[obj.ST_SKIPPED_BYTES] - skipped} bytes to the "
-                               "next object")
-                    report.problem(where, message)
-                    report.first.setdefault("resyncs", (where, message))
+                blf.feed_container(report, filler, c, payload, status)
                 if filler.row >= chunk_frames:
                     _release(content, c.end)
                     yield cut()

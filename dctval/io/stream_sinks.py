@@ -10,12 +10,13 @@ segments into the final columns, or writes the CSV. :class:`Mf4Sink` appends to 
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from dctval.core.encoding import dumps
 
 __all__ = ["Key", "Mf4Sink", "PARQUET_OPTIONS", "ParquetSpool", "wide_columns"]
 
@@ -139,7 +140,7 @@ class ParquetSpool:
             self.files.append((path, list(self.keys), seg_names))
             schema = pa.schema([pa.field("time [s]", pa.float64())]
                                + [pa.field(seg_names[k], pa.float64()) for k in self.keys],
-                               metadata={b"dctval": json.dumps(meta).encode()})
+                               metadata={b"dctval": dumps(meta, indent=None).encode()})
             self.writer = pq.ParquetWriter(path, schema, **PARQUET_OPTIONS)
         times, columns = wide_columns(rows, self.keys)
         arrays = [pa.array(times)]
@@ -155,7 +156,7 @@ class ParquetSpool:
         self._close_writer()
         schema = pa.schema([pa.field("time [s]", pa.float64())]
                            + [pa.field(names[k], pa.float64()) for k in final])
-        schema = schema.with_metadata({b"dctval": json.dumps(meta).encode()})
+        schema = schema.with_metadata({b"dctval": dumps(meta, indent=None).encode()})
         if suffix == ".csv":
             self._csv(final, names, meta)
             return
@@ -261,7 +262,7 @@ class Mf4Sink:
                                 + [(rows[k][1], None) for k in keys])
 
     def finish(self, final: list[Key], names: dict[Key, str], meta: dict, suffix: str) -> None:
-        self.mdf.header.comment = ("<HDcomment><TX>dctval export: " + json.dumps(meta)
+        self.mdf.header.comment = ("<HDcomment><TX>dctval export: " + dumps(meta, indent=None)
                                    .replace("&", "&amp;").replace("<", "&lt;")
                                    + "</TX></HDcomment>")
         self.mdf.save(self.tmp, overwrite=True)

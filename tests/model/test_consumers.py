@@ -102,10 +102,10 @@ def test_ramp_ahead_of_the_car_found_by_the_resistance_balance():
     assert any("driving-resistance balance" in n for n in inferred.notes)
 
 
-def test_resistance_balance_stops_before_the_first_upshift():
-    """With the 1→2 shift 1.4 s after lock-up, less than 1 s of first gear is left before the
-    shift's torque phase: the balance declines (it read 5.5 % for the 8 % slope when its window
-    ran through the shift)."""
+def test_resistance_balance_reads_through_the_first_upshift():
+    """With the 1→2 shift 1.4 s after lock-up, the balance uses each sample's engaged gear
+    (ratio and inertias) and leaves the shift out: it reads the 8 % slope in 1st and 2nd
+    gear (a window through the shift with the 1st-gear ratio read 5.5 %)."""
     from dctval.app.scenario_infer import grade_from_balance
     from dctval.model.params_toml import load_params
 
@@ -113,4 +113,6 @@ def test_resistance_balance_stops_before_the_first_upshift():
     events = rec.metadata.extra["shift_events"]
     assert events and events[0]["to"] == 2
     assert events[0]["inertia_phase_end"] - rec.metadata.extra["lockup_time"] < 2.0
-    assert grade_from_balance(rec, detect_launches(rec)[0], load_params()) is None
+    grade, evidence = grade_from_balance(rec, detect_launches(rec)[0], load_params())
+    assert evidence["balance_gears"] == [1, 2]
+    assert grade == pytest.approx(0.08, abs=0.01)
