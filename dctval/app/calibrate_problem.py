@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from dctval.core.errors import DctvalError, InputError
+from dctval.model.param_paths import get_path, scaled, set_path  # noqa: F401 (re-exported)
 
 #: Default weights of the compared quantities [1] (jerk is noisier: half weight).
 WEIGHTS = {"engine_speed": 1.0, "clutch1_speed": 1.0, "accel_x": 1.0, "accel_z": 1.0,
@@ -135,28 +136,6 @@ def _is_float_valued(value: Any) -> bool:
     if isinstance(value, tuple):
         return len(value) > 0 and all(_is_float_valued(v) for v in value)
     return False
-
-
-def get_path(obj: Any, path: str) -> Any:
-    """The value at ``group.field`` (or deeper) of nested dataclasses."""
-    for part in path.split("."):
-        obj = getattr(obj, part)
-    return obj
-
-
-def set_path(obj: Any, path: str, value: Any) -> Any:
-    """A copy of the nested frozen dataclasses with ``path`` set to ``value``."""
-    head, _, rest = path.partition(".")
-    if not rest:
-        return dataclasses.replace(obj, **{head: value})
-    return dataclasses.replace(obj, **{head: set_path(getattr(obj, head), rest, value)})
-
-
-def scaled(value: Any, factor: float) -> Any:
-    """``value`` (a float or nested tuple of floats) times ``factor``."""
-    if isinstance(value, tuple):
-        return tuple(scaled(v, factor) for v in value)
-    return float(value) * factor
 
 
 def resolve_free(params: Any, free: list[FreeParameter]) -> list[FreeParameter]:

@@ -70,6 +70,7 @@ import numpy as np
 
 from dctval.core.errors import InputError
 from dctval.core.tomlfile import read_toml
+from dctval.model.param_paths import scaled
 
 #: The preset's engine displacement [m³] (1.5 L EA211 class) and test mass basis.
 PRESET_DISPLACEMENT = 1.5e-3
@@ -186,12 +187,6 @@ def _replace(obj: Any, **changes: Any) -> Any:
     return dataclasses.replace(obj, **changes)
 
 
-def _scale(value: Any, k: float) -> Any:
-    if isinstance(value, tuple):
-        return tuple(_scale(v, k) for v in value)
-    return float(value) * k
-
-
 def vehicle_from_sheet(path: str | PathLike[str]) -> tuple[Any, dict[str, str], list[str]]:
     """Build the vehicle parameters of a data sheet.
 
@@ -260,7 +255,7 @@ def vehicle_from_sheet(path: str | PathLike[str]) -> tuple[Any, dict[str, str], 
         inertia=e.inertia * r_d, cylinders=cyl,
         harmonic_orders=tuple(firing * k for k in (1.0, 2.0, 3.0))[:len(e.harmonic_orders)],
         reciprocating_mass=e.reciprocating_mass * r_cyl, crank_radius=crank_radius,
-        force_point=_scale(e.force_point, size))
+        force_point=scaled(e.force_point, size))
     note("map_speed full_load_torque", "data sheet (rpm → rad/s)", "engine")
     note("idle_speed", "data sheet" if sheet.has("engine", "idle_speed_rpm") else "preset",
          "engine")
@@ -276,7 +271,7 @@ def vehicle_from_sheet(path: str | PathLike[str]) -> tuple[Any, dict[str, str], 
 
     # -- DMF, clutch ----------------------------------------------------------------------------
     d = p.dmf
-    k = list(_scale(d.stiffness, r_t))
+    k = list(scaled(d.stiffness, r_t))
     if sheet.has("dmf", "stage_stiffness_nm_per_deg"):
         stages = sheet.numbers("dmf", "stage_stiffness_nm_per_deg")
         if len(stages) != 2:
@@ -338,9 +333,9 @@ def vehicle_from_sheet(path: str | PathLike[str]) -> tuple[Any, dict[str, str], 
 
     # -- mounts, body, suspension, tyre ----------------------------------------------------------
     mo = p.mounts
-    mounts = _replace(mo, mass=m_pt, inertia=_scale(mo.inertia, r_m * size ** 2),
-                      positions=_scale(mo.positions, size), stiffness=_scale(mo.stiffness, r_m),
-                      damping=_scale(mo.damping, r_m))
+    mounts = _replace(mo, mass=m_pt, inertia=scaled(mo.inertia, r_m * size ** 2),
+                      positions=scaled(mo.positions, size), stiffness=scaled(mo.stiffness, r_m),
+                      damping=scaled(mo.damping, r_m))
     note("mass", "data sheet" if sheet.has("vehicle", "powertrain_mass_kg") else
          f"preset ×{r_m:.3f} (∝ displacement^(2/3))", "mounts")
     note("stiffness damping", f"preset ×{r_m:.3f} (∝ powertrain mass: mount mode frequencies "
@@ -398,7 +393,7 @@ def vehicle_from_sheet(path: str | PathLike[str]) -> tuple[Any, dict[str, str], 
         note(key, "data sheet" if sheet.has("vehicle", sk) else "preset", "body")
     note("cg", f"x: powertrain kept {pt_ahead:.3f} m ahead of the front axle", "mounts")
     r_s = (body_mass + m_pt) / (b.mass + mo.mass)
-    suspension = _replace(su, spring=_scale(su.spring, r_s), damper=_scale(su.damper, r_s))
+    suspension = _replace(su, spring=scaled(su.spring, r_s), damper=scaled(su.damper, r_s))
     note("spring damper", f"preset ×{r_s:.3f} (∝ sprung mass: ride frequency and ζ kept)",
          "suspension")
     r_load = front_load / t.nominal_load

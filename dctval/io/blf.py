@@ -51,6 +51,7 @@ import os
 import struct
 import zlib
 from collections import deque
+from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from decimal import Decimal
 from pathlib import Path
@@ -184,6 +185,24 @@ def parse_blf(
     table = FrameTable.empty(capacity, report)
     filler = _Filler(table, start_timestamp)
     bar = Progress(size, "read BLF", enabled=progress)
+    for c, payload, status in inflated_containers(content, containers):
+        bar.update(c.end - c.offset)
+        feed_container(report, filler, c, payload, status)
+    bar.update(size - bar.done)  # header, padding and skipped objects
+    bar.close()
+    filler.break_stream("end")
+    result = filler.finish()
+    _count_missing_objects(report, declared_objects=header[12])
+    if len(result) == 0:
+        raise _nothing_read(path, report)
+    return result
+
+
+def inflated_containers(content: bytes | mmap.mmap, containers: list[Container]
+                        ) -> Iterator[tuple[Container, bytes | None, str]]:
+    """``(container, payload, status)`` of each container in file order, inflated in worker
+    threads at most :data:`READ_AHEAD` containers and :data:`READ_AHEAD_BYTES` ahead of the
+    consumer (:func:`~dctval.io.blf_containers.inflate` gives payload and status)."""
     with ThreadPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1))) as pool:
         pending: deque[tuple[Container, Future[tuple[bytes | None, str]]]] = deque()
         queue = iter(containers)
@@ -196,20 +215,11 @@ def parse_blf(
                 pending.append((c, pool.submit(inflate, content, c)))
                 in_flight += in_flight_size(c)
             if not pending:
-                break
+                return
             c, future = pending.popleft()
             in_flight -= in_flight_size(c)
             payload, status = future.result()
-            bar.update(c.end - c.offset)
-            feed_container(report, filler, c, payload, status)
-    bar.update(size - bar.done)  # header, padding and skipped objects
-    bar.close()
-    filler.break_stream("end")
-    result = filler.finish()
-    _count_missing_objects(report, declared_objects=header[12])
-    if len(result) == 0:
-        raise _nothing_read(path, report)
-    return result
+            yield c, payload, status
 
 
 def feed_container(report: ReadReport, filler: _Filler, c: Container, payload: bytes | None,

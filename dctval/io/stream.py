@@ -18,11 +18,9 @@ from __future__ import annotations
 
 import mmap
 import os
-from collections import deque
 from collections.abc import Iterator
-from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
-from typing import Any, cast
+from typing import cast
 
 import numpy as np
 
@@ -154,7 +152,7 @@ def _blf_chunks(path: Path, chunk_frames: int,
 
     from dctval.core.progress import Progress
     from dctval.io import blf
-    from dctval.io.blf_containers import in_flight_size, inflate, scan_containers
+    from dctval.io.blf_containers import scan_containers
 
     report = ReadReport(path=str(path), format="blf")
     with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as content:
@@ -198,28 +196,12 @@ def _blf_chunks(path: Path, chunk_frames: int,
             frames += n
             return chunk
 
-        with ThreadPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1))) as pool:
-            pending: deque[tuple[Any, Future[tuple[bytes | None, str]]]] = deque()
-            queue = iter(containers)
-            in_flight = 0
-            while True:
-                while len(pending) < blf.READ_AHEAD and (
-                        not pending or in_flight < blf.READ_AHEAD_BYTES):
-                    c = next(queue, None)
-                    if c is None:
-                        break
-                    pending.append((c, pool.submit(inflate, content, c)))
-                    in_flight += in_flight_size(c)
-                if not pending:
-                    break
-                c, future = pending.popleft()
-                in_flight -= in_flight_size(c)
-                payload, status = future.result()
-                bar.update(c.end - c.offset)
-                blf.feed_container(report, filler, c, payload, status)
-                if filler.row >= chunk_frames:
-                    _release(content, c.end)
-                    yield cut()
+        for c, payload, status in blf.inflated_containers(content, containers):
+            bar.update(c.end - c.offset)
+            blf.feed_container(report, filler, c, payload, status)
+            if filler.row >= chunk_frames:
+                _release(content, c.end)
+                yield cut()
         bar.update(size - bar.done)
         bar.close()
         filler.break_stream("end")

@@ -53,6 +53,7 @@ import numpy as np
 from dctval.core.errors import InputError
 from dctval.core.recording import Recording, Signal
 from dctval.core.tomlfile import read_toml
+from dctval.model.param_paths import get_path, scaled, set_path
 
 
 @dataclass(frozen=True)
@@ -194,25 +195,6 @@ def _scalable(value: Any) -> bool:
     return isinstance(value, np.ndarray) and value.dtype.kind == "f"
 
 
-def _scaled(value: Any, factor: float) -> Any:
-    if isinstance(value, tuple):
-        return tuple(_scaled(v, factor) for v in value)
-    return float(value * factor) if isinstance(value, (int, float)) else value * factor
-
-
-def _get(obj: Any, path: str) -> Any:
-    for part in path.split("."):
-        obj = getattr(obj, part)
-    return obj
-
-
-def _set(obj: Any, path: str, value: Any) -> Any:
-    head, _, rest = path.partition(".")
-    if not rest:
-        return dataclasses.replace(obj, **{head: value})
-    return dataclasses.replace(obj, **{head: _set(getattr(obj, head), rest, value)})
-
-
 def perturb_params(params: Any, tolerances: Mapping[str, float], seed: int,
                    source: str | None = None) -> tuple[Any, dict[str, float]]:
     """Scatter parameters within their tolerance bands.
@@ -247,7 +229,7 @@ def perturb_params(params: Any, tolerances: Mapping[str, float], seed: int,
                              f"key tolerances.{key}")
         factor = 1.0 + float(tolerances[key]) * float(rng.uniform(-1.0, 1.0))
         for path in paths:
-            params = _set(params, path, _scaled(_get(params, path), factor))
+            params = set_path(params, path, scaled(get_path(params, path), factor))
             factors[path] = factor
     return params, factors
 
@@ -258,7 +240,7 @@ def with_idle(params: Any, idle: float) -> Any:
     if driver is None or not hasattr(driver, "launch_delay"):
         raise InputError(None, "the model parameters have no driver.launch_delay to set the idle "
                          "stretch with")
-    return _set(params, "driver.launch_delay", float(idle))
+    return set_path(params, "driver.launch_delay", float(idle))
 
 
 # -- sensors ----------------------------------------------------------------------------------
