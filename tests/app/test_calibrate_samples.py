@@ -8,12 +8,11 @@ manifest lacks them and this test skips.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
-from tests.conftest import REPO_DIR
-
-SAMPLES = REPO_DIR / "logs_sample"
+SAMPLES = Path(__file__).resolve().parents[2] / "logs_sample"
 MANIFEST = SAMPLES / "MANIFEST.json"
 STEM = "launch_dry_asphalt"
 #: Factors the dry-asphalt launch identifies (a sizeable drawn change, seen by the speeds and
