@@ -31,6 +31,9 @@ def add_parser(subparsers) -> None:
                         "from output-shaft or wheel speeds (without it, lock-up comes from the "
                         "settling speed ratio; a preset is never assumed)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    parser.add_argument("--fail-on-warning", action="store_true",
+                        help="exit with code 1 when a WARNING says data were lost or doubtful "
+                        "(a damaged log, a wrong DBC)")
     parser.add_argument("--plot", type=Path, metavar="DIR",
                         help="write diagnosis.html (interactive spectra and spectrograms, "
                         "opens offline) and static PNGs per launch to DIR")
@@ -106,9 +109,9 @@ def run(args: argparse.Namespace) -> int:
                "notes": d["notes"] + ([message] if message else []),
                "plots": [str(p) for p in written]}
         print(dumps(out, indent=2))
-        return 0
+        return 1 if args.fail_on_warning and lost else 0
     for line in lost:
-        print(f"warning: {line}")
+        print(f"WARNING   {line}")
     if message:
         print(message)
     origin = min((sig.t[0] for sig in rec if len(sig)), default=0.0)
@@ -157,4 +160,4 @@ def run(args: argparse.Namespace) -> int:
         print(f"! {flag}")
     for path in written:
         print(f"wrote {path}")
-    return 0
+    return 1 if args.fail_on_warning and lost else 0

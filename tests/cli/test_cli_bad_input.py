@@ -102,8 +102,12 @@ def test_diagnose_truncated_blf_says_what_was_lost(standstill_blf, tmp_path, cap
     assert main(["diagnose", str(cut)]) == 0
     out = capsys.readouterr().out
     lost = len(data) - len(data) // 2
-    assert f"warning: {cut}:byte {len(data) // 2}: file truncated: {lost} bytes missing" in out
+    assert f"WARNING   {cut}:byte {len(data) // 2}: file truncated: {lost} bytes missing" in out
     assert "no launch found" in out
+    # --fail-on-warning turns the loss into exit 1, as in decode; the whole log passes
+    assert main(["diagnose", str(cut), "--fail-on-warning"]) == 1
+    assert main(["diagnose", str(cut), "--json", "--fail-on-warning"]) == 1
+    assert main(["diagnose", str(standstill_blf), "--fail-on-warning"]) == 0
 
 
 def test_compare_missing_log(tmp_path, capsys) -> None:

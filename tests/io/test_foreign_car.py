@@ -190,7 +190,7 @@ def test_diagnose_and_compare_name_the_missing_quantities(car, tmp_path, capsys)
                "(EMS_1.PedalPosition), clutch1_torque (TCU_9.Clutch1Torque)")
     main(["diagnose", str(log), "--dbc", str(dbc), "--map", str(cmap)])
     out = capsys.readouterr().out
-    assert f"warning: {log}: {missing}" in out
+    assert f"WARNING   {log}: {missing}" in out
     code = main(["compare", str(log), "--dbc", str(dbc), "--map", str(cmap), "--no-figures",
                  "-o", str(tmp_path / "report")])
     out = capsys.readouterr().out
