@@ -1,8 +1,8 @@
 """Typed launch KPIs: :class:`LaunchKPIs`, the one definition of every KPI's key, unit and label.
 
-Each field carries its SI unit, a label for tables and reports, and (for the text tables of
-the CLI) the unit it is shown in with the factor SI → shown unit, in
-``dataclasses.field(metadata=...)``. :func:`kpi_unit`, :func:`kpi_label` and
+Each field carries its SI unit and a label for tables and reports in
+``dataclasses.field(metadata=...)``; the unit it is shown in comes from the one display-unit
+table (:mod:`dctval.core.display_units`). :func:`kpi_unit`, :func:`kpi_label` and
 :func:`kpi_display` read them, so the CLI, the HTML report and the study table do not repeat
 them. The object still reads like the dict it replaces (``kpis["starting_time"]``,
 ``kpis.get``, ``kpis.items()``), and :meth:`LaunchKPIs.to_dict` gives the JSON form.
@@ -15,13 +15,13 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from dctval.core.display_units import display_unit
+
 NAN = float("nan")
-_RPM = 60.0 / (2.0 * math.pi)
 
 
-def _kpi(unit: str, label: str, shown: tuple[str, float] | None = None,
-         default: Any = NAN) -> Any:
-    meta = {"unit": unit, "label": label, "shown": shown or (unit, 1.0)}
+def _kpi(unit: str, label: str, default: Any = NAN) -> Any:
+    meta = {"unit": unit, "label": label}
     return field(default=default, metadata=meta)
 
 
@@ -110,9 +110,9 @@ class LaunchKPIs(Mapping):
     starting_time: float = _kpi("s", "starting time (onset → lock-up)")
     time_to_10kmh: float = _kpi("s", "time to 10 km/h")
     time_to_20kmh: float = _kpi("s", "time to 20 km/h")
-    slip_work: float = _kpi("J", "clutch slip work", ("kJ", 1e-3))
-    max_slip_power: float = _kpi("W", "peak slip power", ("kW", 1e-3))
-    max_slip_speed: float = _kpi("rad/s", "peak slip speed", ("rpm", _RPM))
+    slip_work: float = _kpi("J", "clutch slip work")
+    max_slip_power: float = _kpi("W", "peak slip power")
+    max_slip_speed: float = _kpi("rad/s", "peak slip speed")
     slip_source: str = _text("slave speed of the slip from", "none")
     max_jerk_x: float = _kpi("m/s³", "peak longitudinal jerk")
     max_jerk_z: float = _kpi("m/s³", "peak vertical jerk")
@@ -122,10 +122,10 @@ class LaunchKPIs(Mapping):
     max_jerk_z_end: float = _kpi("m/s³", "peak vertical jerk after lock-up")
     jerk_band_x: float = _kpi("Hz", "band of the longitudinal jerk (0 → f)")
     jerk_band_z: float = _kpi("Hz", "band of the vertical jerk (0 → f)")
-    speed_at_lockup: float = _kpi("m/s", "vehicle speed at lock-up", ("km/h", 3.6))
+    speed_at_lockup: float = _kpi("m/s", "vehicle speed at lock-up")
     response_delay: float = _kpi("s", "response delay (pedal → acceleration)")
     initial_kick: float = _kpi("m/s²", "initial kick")
-    engine_flare: float = _kpi("rad/s", "engine flare", ("rpm", _RPM))
+    engine_flare: float = _kpi("rad/s", "engine flare")
     shuffle_amplitude: float = _kpi("m/s²", "shuffle amplitude")
     shuffle_frequency: float = _kpi("Hz", "shuffle frequency")
     awx_rms: float = _kpi("m/s²", "ISO 2631 weighted RMS a_x (Wd)")
@@ -204,6 +204,6 @@ def kpi_label(key: str) -> str:
 
 
 def kpi_display(key: str) -> tuple[str, float]:
-    """Unit a KPI is shown in and the factor SI → that unit (``("kJ", 1e-3)``)."""
-    meta = _FIELDS[key].metadata
-    return meta.get("shown", (meta["unit"], 1.0))
+    """Unit a KPI is shown in and the factor SI → that unit (``("kJ", 1e-3)``), from the
+    one display-unit table :mod:`dctval.core.display_units`."""
+    return display_unit(kpi_unit(key))

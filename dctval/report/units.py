@@ -29,32 +29,12 @@ from typing import Any
 
 import numpy as np
 
+from dctval.core.display_units import DISPLAY, PERCENT_QUANTITIES, display_unit  # noqa: F401
 from dctval.core.numbers import format_number
-
-#: SI unit → (display unit, factor display/SI).
-DISPLAY: dict[str, tuple[str, float]] = {
-    "rad/s": ("rpm", 60.0 / (2.0 * math.pi)),
-    "m/s": ("km/h", 3.6),
-    "J": ("kJ", 1e-3),
-    "W": ("kW", 1e-3),
-}
-
-#: Ratio quantities shown in percent (their SI unit is ``1``).
-PERCENT_QUANTITIES = frozenset({"accelerator_pedal", "brake", "clutch_slip_ratio"})
 
 #: Quantity → SI unit of the quantities the reports show and are not in
 #: :data:`dctval.core.channels.QUANTITIES` (jerk, slip power and work).
 EXTRA_SI = {"jerk_x": "m/s³", "jerk_z": "m/s³", "slip_power": "W", "slip_work": "J"}
-
-
-def display_unit(si_unit: str, quantity: str | None = None) -> tuple[str, float]:
-    """``(display unit, factor)`` of a value in ``si_unit``; multiply the SI value by factor.
-
-    ``quantity`` picks percent for ratios such as the accelerator pedal (``"1"`` → ``%``).
-    """
-    if si_unit == "1" and quantity in PERCENT_QUANTITIES:
-        return "%", 100.0
-    return DISPLAY.get(si_unit, (si_unit, 1.0))
 
 
 def to_display(value: Any, si_unit: str, quantity: str | None = None) -> tuple[Any, str]:
