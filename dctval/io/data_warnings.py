@@ -131,7 +131,11 @@ def data_warnings(rec: Recording) -> list[str]:
     if data_frames and unknown / data_frames > UNKNOWN_SHARE_WARNING:
         out.append(f"{path}: {unknown} of {data_frames} data frames ({unknown / data_frames:.0%})"
                    " have ids the DBC does not know: is it the DBC of this bus?")
-    mismatched = sorted(extra.get("dlc_mismatch", {}).items(),
+    # a short frame whose signals all fit (a reverse-engineered DBC's 8 bytes for a message
+    # sent with 7) loses nothing: counted in decode's summary, not a warning; a short frame
+    # that cuts signal values, or a long one, is
+    mismatched = sorted(((name, m) for name, m in extra.get("dlc_mismatch", {}).items()
+                         if m["long"] or m.get("truncated_signals", 1)),
                         key=lambda kv: -(kv[1]["short"] + kv[1]["long"]))
     for name, m in mismatched[:TOP_DLC]:
         lengths = ", ".join(f"{k} bytes: {v}" for k, v in sorted(m["lengths"].items()))
@@ -139,8 +143,10 @@ def data_warnings(rec: Recording) -> list[str]:
         text = f"{kinds[0][0]} of {m['frames']} frames {kinds[0][1]}"
         if len(kinds) > 1:
             text += f" and {kinds[1][0]} {kinds[1][1]}"
+        cut = (f"; {m['truncated_signals']} signal values did not fit"
+               if m.get("truncated_signals") else "")
         out.append(f"{path}: message {name}: {text} than the DBC's {m['dbc_length']} bytes "
-                   f"({lengths})")
+                   f"({lengths}){cut}")
     if len(mismatched) > TOP_DLC:
         out.append(f"{path}: … {len(mismatched) - TOP_DLC} more messages with DLC mismatches")
     out.extend(out_of_range_warnings(rec))

@@ -246,7 +246,8 @@ def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel:
             result = plan.decode(frames.data, dlc, rows)
             t = frames.timestamp[rows]
             counts["frames_decoded"] += int(rows.size)
-            long_frames = _count_dlc_mismatch(dlc_mismatch, message, dlc, result.short_frames)
+            long_frames = _count_dlc_mismatch(dlc_mismatch, message, dlc, result.short_frames,
+                                              result.truncated_signals)
             counts["long_frames"] += long_frames
             for name in ("short_frames", "truncated_signals", "unknown_mux", "out_of_range"):
                 counts[name] += getattr(result, name)
@@ -338,13 +339,15 @@ def fd_frame_length(length: int) -> int:
     return next((k for k in FD_LENGTHS if k >= length), FD_LENGTHS[-1])
 
 
-def _count_dlc_mismatch(table: dict[str, dict], message, dlc: np.ndarray, short: int) -> int:
+def _count_dlc_mismatch(table: dict[str, dict], message, dlc: np.ndarray, short: int,
+                        truncated: int = 0) -> int:
     """Record the data lengths of a message's frames that differ from its DBC length.
 
     A frame is *short* when it has fewer bytes than the DBC message and *long* when it has
     more than the message needs (for CAN FD: more than the FD length that holds it).
     Returns the number of long frames; ``table[message.name]`` gets ``dbc_length`` [bytes],
-    ``frames``, ``short``, ``long`` and ``lengths`` (data length → frames) of the mismatches.
+    ``frames``, ``short``, ``long``, ``truncated_signals`` (signal values the short frames
+    could not hold) and ``lengths`` (data length → frames) of the mismatches.
     """
     length = int(message.length)
     longest = fd_frame_length(length) if length > 8 or message.is_fd else length
@@ -353,9 +356,10 @@ def _count_dlc_mismatch(table: dict[str, dict], message, dlc: np.ndarray, short:
         return 0
     values, n = np.unique(dlc[(dlc < length) | (dlc > longest)], return_counts=True)
     entry = table.setdefault(message.name, {"dbc_length": length, "frames": 0, "short": 0,
-                                            "long": 0, "lengths": {}})
+                                            "long": 0, "truncated_signals": 0, "lengths": {}})
     entry["frames"] += int(dlc.size)
     entry["short"] += int(short)
+    entry["truncated_signals"] += int(truncated)
     entry["long"] += long_frames
     for v, k in zip(values.tolist(), n.tolist()):
         entry["lengths"][int(v)] = entry["lengths"].get(int(v), 0) + int(k)

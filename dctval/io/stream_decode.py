@@ -140,9 +140,10 @@ class _Totals:
         for name, m in extra["dlc_mismatch"].items():
             entry = self.dlc_mismatch.setdefault(name, {"dbc_length": m["dbc_length"],
                                                         "frames": 0, "short": 0, "long": 0,
+                                                        "truncated_signals": 0,
                                                         "lengths": {}})
-            for k in ("frames", "short", "long"):
-                entry[k] += m[k]
+            for k in ("frames", "short", "long", "truncated_signals"):
+                entry[k] += m.get(k, 0)
             for length, n in m["lengths"].items():
                 entry["lengths"][length] = entry["lengths"].get(length, 0) + n
         for ch, n in channel_counts(chunk).items():

@@ -90,7 +90,7 @@ def test_summary_golden_lines(blf_log, capsys):
             "0 frames longer" in lines)
     # the short frame is also a warning at the top, naming the message and the lengths seen
     assert lines[2] == (f"WARNING   {blf_log}: message ENG_1: 1 of 101 frames shorter than "
-                        "the DBC's 8 bytes (7 bytes: 1)")
+                        "the DBC's 8 bytes (7 bytes: 1); 1 signal values did not fit")
     # the rig map's quantities whose messages (TCU_2, ESP_2) this log lacks are named
     assert lines[3] == (f"WARNING   {blf_log}: 6 of 19 mapped quantities have no samples: "
                         "clutch1_torque (TCU_2.TCU_Clutch1Torque), clutch2_torque "

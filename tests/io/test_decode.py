@@ -132,6 +132,31 @@ def test_short_frame_decodes_what_fits_and_counts_the_rest(rig):
     ref = rig.get_message_by_name("TCU_1").decode(short, decode_choices=False,
                                                   allow_truncated=True)
     assert set(ref) == {"TCU_InputSpeed", "TCU_Clutch1Speed"}
+    # signal values were cut: a data warning that says so
+    from dctval.io.data_warnings import data_warnings
+
+    (line,) = [w for w in data_warnings(rec) if "message TCU_1" in w]
+    assert "1 of 2 frames shorter than the DBC's 8 bytes" in line
+    assert "6 signal values did not fit" in line
+
+
+def test_short_frames_that_hold_every_signal_are_counted_not_warned():
+    # a reverse-engineered DBC says 8 bytes for a message the car sends with 7, and every
+    # signal ends within the 7th byte: nothing is lost, so decode counts it, no data warning
+    from dctval.io.data_warnings import data_warnings
+
+    dbc = cantools.database.load_string(
+        'VERSION ""\nNS_ :\nBS_:\nBU_: TCM\nBO_ 1281 TCM_Status: 8 TCM\n'
+        ' SG_ Gear : 0|4@1+ (1,0) [0|15] "gear" TCM\n'
+        ' SG_ Ratio : 32|16@1+ (0.001,0) [0|65.535] "-" TCM\n', "dbc")
+    msgs = [_m(timestamp=0.01 * i, arbitration_id=1281, data=bytes([3, 0, 0, 0, 0xB8, 0x0B, 0]))
+            for i in range(5)]
+    rec = decode(frames_from_messages(msgs), dbc)
+    c = rec.metadata.counts
+    assert c["short_frames"] == 5 and c["truncated_signals"] == 0
+    assert list(rec["Ratio"].values) == [3.0] * 5
+    assert rec.metadata.extra["dlc_mismatch"]["TCM_Status"]["short"] == 5
+    assert not any("TCM_Status" in w for w in data_warnings(rec))
 
 
 def test_out_of_range_kept_and_flagged(rig):
@@ -425,7 +450,8 @@ def test_long_frames_and_dlc_mismatch_per_message(rig):
     assert rec.metadata.counts["long_frames"] == 10
     assert rec.metadata.counts["short_frames"] == 0
     assert rec.metadata.extra["dlc_mismatch"] == {"VEH_Engine": {
-        "dbc_length": 4, "frames": 10, "short": 0, "long": 10, "lengths": {6: 2, 8: 8}}}
+        "dbc_length": 4, "frames": 10, "short": 0, "long": 10, "truncated_signals": 0,
+        "lengths": {6: 2, 8: 8}}}
     rec = decode(frames_from_messages(msgs), rig)  # ENG_1 is 8 bytes: two short
     assert rec.metadata.counts["long_frames"] == 0
     assert rec.metadata.extra["dlc_mismatch"]["ENG_1"]["lengths"] == {6: 2}

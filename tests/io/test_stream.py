@@ -37,7 +37,8 @@ BO_ 768 LATE: 4 ECU
 
 
 def _messages(n: int, seed: int = 3) -> list[can.Message]:
-    """EMS (8 B, some 7 B) and ESP on channels 0/1, unknown ids, LATE only at the end."""
+    """EMS (8 B, some 2 B: Temp cut off) and ESP on channels 0/1, unknown ids, LATE only at
+    the end."""
     rng = np.random.default_rng(seed)
     out = []
     t = START
@@ -45,7 +46,7 @@ def _messages(n: int, seed: int = 3) -> list[can.Message]:
         t += float(rng.uniform(1e-5, 4e-4))
         kind = i % 5
         if kind in (0, 1):
-            length = 7 if rng.random() < 0.05 else 8
+            length = 2 if rng.random() < 0.05 else 8
             out.append(can.Message(timestamp=t, arbitration_id=256, is_extended_id=False,
                                    channel=0, data=rng.integers(0, 256, length,
                                                                 dtype=np.uint8).tobytes()))
