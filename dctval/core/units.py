@@ -74,6 +74,7 @@ ALIASES: dict[str, str] = {
     "deg": "degree", "°": "degree", "deg/s": "degree / second", "°/s": "degree / second",
     "rad/s^2": "radian / second ** 2", "rad/s²": "radian / second ** 2",
     "PS": "metric_horsepower",
+    "kw": "kilowatt", "KW": "kilowatt",     # German DBCs: "KW" (pint reads neither)
     "sec": "second",
 }
 
@@ -135,6 +136,32 @@ DIMENSION_WORDS: dict[str, str] = {
     "rad/s": "an angular speed", "N·m": "a torque", "Pa": "a pressure",
     "m/s²": "an acceleration", "m/s": "a speed", "1": "a dimensionless number",
     "s": "a time", "m": "a length", "K": "a temperature", "W": "a power", "N": "a force",
+}
+
+
+#: The SI units dctval itself writes (its own recordings, exports, simulations) with pint's
+#: dimensionality in words: these need no pint (importing and building pint's registry costs
+#: 0.6 s, most of a ``dctval simulate``'s start-up). ``tests/core/test_units_si_table.py``
+#: checks every entry against pint.
+SI_DIMENSIONS: dict[str, str] = {
+    "1": "dimensionless",
+    "rad": "dimensionless",
+    "rad/s": "1 / [time]",
+    "rad/s²": "1 / [time] ** 2",
+    "Hz": "1 / [time]",
+    "s": "[time]",
+    "m": "[length]",
+    "m/s": "[length] / [time]",
+    "m/s²": "[length] / [time] ** 2",
+    "m/s³": "[length] / [time] ** 3",
+    "kg": "[mass]",
+    "kg/s": "[mass] / [time]",
+    "N": "[mass] * [length] / [time] ** 2",
+    "N·m": "[mass] * [length] ** 2 / [time] ** 2",
+    "J": "[mass] * [length] ** 2 / [time] ** 2",
+    "Pa": "[mass] / [length] / [time] ** 2",
+    "W": "[mass] * [length] ** 2 / [time] ** 3",
+    "K": "[temperature]",
 }
 
 
@@ -236,6 +263,8 @@ def parse_unit(text: str | None, acceleration: bool = False) -> UnitConversion:
         return UnitConversion(text=raw, si_unit="1", dimension="dimensionless")
     if key.lower() in NOT_UNITS or not _UNIT_CHARS.match(key):
         return _no_unit(raw)
+    if key == raw and key in SI_DIMENSIONS:
+        return UnitConversion(raw, raw, 1.0, 0.0, True, SI_DIMENSIONS[key])
     if acceleration and key in ("mg", "milli-g", "mG"):
         key = "millistandard_gravity"
     lowered = {k.lower(): v for k, v in ALIASES.items()}

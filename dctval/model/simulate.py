@@ -166,8 +166,6 @@ def static_equilibrium(data: ModelData, road, engine_speed: float,
     stands (mean wheel x displacement 0). The engine torque and free forces are switched off
     for the solve.
     """
-    from scipy.optimize import least_squares
-
     p_static = data.p.copy()
     p_static[P_STATIC] = 1.0
     y = np.zeros(NY)
@@ -202,10 +200,52 @@ def static_equilibrium(data: ModelData, road, engine_speed: float,
         tyre = np.r_[u[1:] - u[0], np.mean(yy[Q + WX:Q + WX + 4])] * 1e3
         return np.r_[acc, tyre]
 
-    sol = least_squares(residual, y[unknown], xtol=1e-14, ftol=1e-14, gtol=1e-14,
-                        x_scale=1e-3, method="lm", max_nfev=4000)
-    y[unknown] = sol.x
+    y[unknown] = newton_solve(residual, y[unknown], scale=1e-3)
     return y
+
+
+def newton_solve(residual, x0: np.ndarray, *, scale: float = 1.0, rtol: float = 1e-14,
+                 max_iter: int = 60) -> np.ndarray:
+    """Root of a square system ``residual(x) = 0`` by Newton's method with backtracking.
+
+    The Jacobian is taken by forward differences (step ``1e-7 · scale`` per unknown, ``scale``
+    the typical size of x); a step that does not lower ‖r‖ is halved up to 30 times, and a
+    singular Jacobian falls back to its least-squares step. Stops when the step is below
+    ``rtol · scale`` or ‖r‖ stops falling. Used for the static equilibrium instead of
+    :func:`scipy.optimize.least_squares`: scipy.optimize alone costs 0.3–0.7 s of start-up
+    (issue 13's speed target), and this square, smooth system converges in a few steps.
+    """
+    x = np.array(x0, dtype=np.float64)
+    r = np.asarray(residual(x), dtype=np.float64)
+    norm = float(np.linalg.norm(r))
+    n = x.size
+    eps = 1e-7 * scale
+    jac = np.empty((r.size, n))
+    for _ in range(max_iter):
+        if norm == 0.0:
+            break
+        for j in range(n):
+            xj = x.copy()
+            xj[j] += eps
+            jac[:, j] = (np.asarray(residual(xj)) - r) / eps
+        try:
+            dx = np.linalg.solve(jac, -r)
+        except np.linalg.LinAlgError:
+            dx = np.linalg.lstsq(jac, -r, rcond=None)[0]
+        factor = 1.0
+        for _halving in range(30):
+            x_new = x + factor * dx
+            r_new = np.asarray(residual(x_new), dtype=np.float64)
+            norm_new = float(np.linalg.norm(r_new))
+            if norm_new < norm:
+                break
+            factor *= 0.5
+        else:
+            break                         # no descent along the Newton direction: converged
+        x, r, norm = x_new, r_new, norm_new
+        if float(np.max(np.abs(factor * dx))) <= rtol * scale:
+            break
+    return x
 
 
 @dataclass
