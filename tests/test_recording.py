@@ -116,3 +116,38 @@ def test_mf4_and_parquet_round_trip(tmp_path) -> None:
     rec.to_parquet(tmp_path / "out.parquet", rate=100.0)
     frame = pd.read_parquet(tmp_path / "out.parquet")
     assert "time [s]" in frame.columns and len(frame) == 100
+
+
+def test_parquet_of_a_shared_time_base_equals_the_pandas_export(tmp_path) -> None:
+    """One time base (a simulation): written through pyarrow without pandas; the table read
+    back equals the pandas path's (forced here by a second time base), column for column."""
+    pytest.importorskip("pyarrow")
+    import pandas as pd
+
+    t = np.arange(0.0, 0.5, 0.001)
+    shared = [Signal("engine_speed", t, 80.0 + t, "rad/s"),
+              Signal("vehicle_speed", t, 36.0 * t, "km/h"),
+              Signal("gear", t, np.where(t > 0.2, 2, 1).astype(np.int64), "1")]
+    rec = Recording(shared)
+    rec.to_parquet(tmp_path / "fast.parquet")
+    fast = pd.read_parquet(tmp_path / "fast.parquet")
+    # an extra signal on another time base sends the export down the pandas path
+    other = Signal("lone", t[::10] + 1e-4, 0.0 * t[::10], "m")
+    Recording([*shared, other]).to_parquet(tmp_path / "slow.parquet")
+    slow = pd.read_parquet(tmp_path / "slow.parquet").dropna(subset=["engine_speed [rad/s]"])
+    slow = slow.drop(columns=["lone [m]"]).reset_index(drop=True)
+    assert list(fast.columns) == ["time [s]", "engine_speed [rad/s]", "vehicle_speed [m/s]",
+                                  "gear [1]"]
+    np.testing.assert_array_equal(fast["time [s]"].to_numpy(), t)
+    np.testing.assert_allclose(fast["vehicle_speed [m/s]"].to_numpy(), 10.0 * t, rtol=1e-15)
+    pd.testing.assert_frame_equal(fast, slow)       # values, dtypes (SI: float64), order
+    # the export needs no pandas (its import is most of a short simulate's -o time)
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; from dctval.core.recording import Recording, Signal; "
+            "t = np.arange(3.0); Recording([Signal('a', t, t, 'm')]).to_parquet(sys.argv[1]); "
+            "print('pandas' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "np.parquet")],
+                         capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "False"

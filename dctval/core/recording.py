@@ -354,9 +354,44 @@ class Recording:
             raise DctvalError(
                 "Parquet export needs pyarrow: pip install 'dctval[parquet]'"
             ) from None
+        if rate is None and self._write_shared_time_base_parquet(path, si):
+            return
         frame = self.to_dataframe(rate=rate, si=si).rename(columns=self._columns(si))
         with atomic_path(path) as tmp:
             frame.reset_index().to_parquet(tmp, index=False)
+
+    def _write_shared_time_base_parquet(self, path: str | PathLike[str], si: bool) -> bool:
+        """The Parquet export of a recording whose signals share one increasing time base (a
+        simulation, a resampled log) straight through pyarrow: the same table as the pandas
+        path (``time [s]`` then one ``name [unit]`` column per signal, no index), without
+        importing pandas (0.5 s of a ``dctval simulate -o run.parquet``). Returns False, and
+        writes nothing, when the time bases differ, a column is not float64 (SI values
+        always are) or holds a NaN."""
+        chosen = [s.to_si() if si else s for s in self]
+        if not chosen:
+            return False
+        t = chosen[0].t
+        if len(t) > 1 and not bool(np.all(np.diff(t) > 0)):
+            return False
+        if any(s.t is not t and not np.array_equal(s.t, t) for s in chosen[1:]):
+            return False
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        names = ["time [s]", *(f"{s.name} [{s.unit or '1'}]" for s in chosen)]
+        if len(set(names)) != len(names):
+            return False
+        columns = [np.asarray(t, dtype=np.float64), *(np.asarray(s.values) for s in chosen)]
+        if any(c.dtype != np.float64 or bool(np.isnan(c).any()) for c in columns):
+            return False            # NaN: the pandas path writes it as null
+        # from the buffers: pa.array() would import pandas to check for pandas objects
+        table = pa.Table.from_arrays(
+            [pa.Array.from_buffers(pa.float64(), len(c),
+                                   [None, pa.py_buffer(np.ascontiguousarray(c))])
+             for c in columns], names=names)
+        with atomic_path(path) as tmp:
+            pq.write_table(table, tmp)
+        return True
 
     def to_mf4(self, path: str | PathLike[str], si: bool = True) -> None:
         """Write an MDF 4 file, one channel group per time base (needs asammdf)."""
