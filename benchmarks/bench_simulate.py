@@ -45,6 +45,17 @@ def _subprocess_time(cache_dir: str | None) -> float:
     return float(out.strip().splitlines()[-1])
 
 
+#: What every numba program pays before its first kernel runs: interpreter, numpy, numba (which
+#: imports scipy.linalg for BLAS) and numba's registry set-up on the first dispatch.
+FLOOR = ("import numpy, numba\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\nf(1.0)")
+
+
+def _wall(cmd: list[str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
 def _error(y: np.ndarray, ref: np.ndarray) -> float:
     from dctval.model.layout import C1, F2, OM
 
@@ -57,6 +68,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=5.0, help="simulated time [s]")
     parser.add_argument("--scenario", default="road-B")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="whole-process runs per figure; the best is printed (default 3)")
     parser.add_argument("--no-reference", action="store_true",
                         help="skip the 10× finer RK4 reference run (accuracy figures)")
     args = parser.parse_args()
@@ -82,13 +95,21 @@ def main() -> int:
     )
 
     simulate(args.scenario, duration=0.05)          # make sure everything is compiled/loaded
+    with tempfile.TemporaryDirectory() as tmp:      # a file, so the trivial kernel is cached
+        script = os.path.join(tmp, "floor.py")
+        with open(script, "w") as f:
+            f.write(FLOOR)
+        _wall([sys.executable, script])
+        floor = min(_wall([sys.executable, script]) for _ in range(args.repeat))
+    print(f"floor (python + numpy + numba import + numba's first-call set-up, a trivial "
+          f"kernel): {floor:6.2f} s")
     for seconds, target in ((5.0, 1.5), (8.0, 2.5)):
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "dctval", "simulate", "--scenario", "flat",
-                        "--duration", f"{seconds:g}"], check=True, capture_output=True)
-        wall = time.perf_counter() - t0
-        print(f"dctval simulate --duration {seconds:g} (whole process, warm): {wall:6.2f} s "
-              f"(target {target:g} s: {wall / target:4.2f}× the target)")
+        cmd = [sys.executable, "-m", "dctval", "simulate", "--scenario", "flat",
+               "--duration", f"{seconds:g}"]
+        wall = min(_wall(cmd) for _ in range(args.repeat))
+        print(f"dctval simulate --duration {seconds:g} (whole process, warm, best of "
+              f"{args.repeat}): {wall:6.2f} s (target {target:g} s: {wall / target:4.2f}× the "
+              f"target; {wall - floor:5.2f} s above the floor)")
     params = replace(load_params(), shift=replace(load_params().shift, max_gear=1))
     t0 = time.perf_counter()
     rec = simulate(args.scenario, params, duration=args.duration)
