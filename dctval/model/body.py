@@ -27,7 +27,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
+
+from dctval.model.declare import Output, Param, Subsystem
+from dctval.model.resistance import GRAVITY
 
 
 @njit(cache=True)
@@ -100,3 +104,68 @@ def sensor_acceleration(ax: float, az: float, alpha: float, pb: float, wb: float
     a_x = c * ax - s * azg + alpha * sz - wb * wb * sx
     a_z = s * ax + c * azg - alpha * sx - wb * wb * sz
     return a_x, a_z
+
+
+def _body_derive(ctx) -> dict:
+    return {"P_G": GRAVITY}
+
+
+def _body_signals(v) -> list:
+    ax = v.aux("A_AX")
+    az = v.aux("A_AZ")
+    return [
+        ("accel_x", ax, "m/s²"),
+        ("accel_z", az, "m/s²"),
+        ("vehicle_speed", v.v("XB"), "m/s"),
+        ("jerk_x", np.gradient(ax, v.t), "m/s³"),
+        ("jerk_z", np.gradient(az, v.t), "m/s³"),
+        ("vehicle_position", v.q("XB"), "m"),
+        ("body_z", v.q("ZB"), "m"),
+        ("body_pitch", v.q("PB"), "rad"),
+    ]
+
+
+#: The body's declaration (:mod:`dctval.model.declare`).
+BODY = Subsystem(
+    "body", "body bounce, pitch and longitudinal motion, the accelerometer (eqs. 26, 29–32)",
+    params=(
+        Param("P_MB", "kg", "body.mass"),
+        Param("P_IB", "kg·m²", "body.pitch_inertia"),
+        Param("P_A", "m", "body.cg_to_front"),
+        Param("P_L", "m", "body.wheelbase"),
+        Param("P_HCG", "m", "body.cg_height"),
+        Param("P_SX", "m", "body.sensor[0]"),
+        Param("P_SZ", "m", "body.sensor[1]"),
+        Param("P_G", "m/s²", None, "gravity"),
+    ),
+    outputs=(
+        Output("A_AX", "m/s²", "specific force at the sensor, body x"),
+        Output("A_AZ", "m/s²", "specific force at the sensor, body z"),
+    ),
+    derive=_body_derive, signals=_body_signals)
+
+
+def _suspension_signals(v) -> list:
+    return [
+        ("suspension_force_f", v.aux("A_SUSP") + v.aux("A_SUSP", 1), "N"),
+        ("suspension_force_r", v.aux("A_SUSP", 2) + v.aux("A_SUSP", 3), "N"),
+    ]
+
+
+#: The suspension's declaration (:mod:`dctval.model.declare`).
+SUSPENSION = Subsystem(
+    "suspension", "four wheels on vertical and longitudinal springs and dampers (Fig. 8)",
+    params=(
+        Param("P_MW_F", "kg", "suspension.unsprung_mass[0]"),
+        Param("P_MW_R", "kg", "suspension.unsprung_mass[1]"),
+        Param("P_KZ_F", "N/m", "suspension.spring[0]"),
+        Param("P_KZ_R", "N/m", "suspension.spring[1]"),
+        Param("P_CZ_F", "N·s/m", "suspension.damper[0]"),
+        Param("P_CZ_R", "N·s/m", "suspension.damper[1]"),
+        Param("P_KX_F", "N/m", "suspension.longitudinal_stiffness[0]"),
+        Param("P_KX_R", "N/m", "suspension.longitudinal_stiffness[1]"),
+        Param("P_CX_F", "N·s/m", "suspension.longitudinal_damping[0]"),
+        Param("P_CX_R", "N·s/m", "suspension.longitudinal_damping[1]"),
+    ),
+    outputs=(Output("A_SUSP", "N", "upward suspension force on the body per wheel", size=4),),
+    signals=_suspension_signals)

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 from numba import njit
 
+from dctval.model.declare import Energy, Output, Param, StickSlip, Subsystem
+
 
 @njit(cache=True)
 def clutch_capacity(normal_force: float, mu: float, r_eff: float, surfaces: float) -> float:
@@ -70,3 +72,64 @@ def locked_torque(i_master: float, t_master: float, i_slave: float, t_slave: flo
 def normal_force_for_torque(torque: float, mu: float, r_eff: float, surfaces: float) -> float:
     """Clamp force [N] that gives the slipping ``torque`` [N·m]."""
     return max(torque, 0.0) / (mu * r_eff * surfaces)
+
+
+def _signals(v) -> list:
+    cl = v.params.clutch
+    slip1 = v.om("F2") - v.om("C1")
+    slip2 = v.om("F2") - v.om("C2")
+    tc1 = v.aux("A_TC1")
+    tc2 = v.aux("A_TC2")
+    return [
+        # engine_speed is the clutch master's speed (what the TCU reports)
+        ("engine_speed", v.om("F2"), "rad/s"),
+        ("clutch1_speed", v.om("C1"), "rad/s"),
+        ("clutch2_speed", v.om("C2"), "rad/s"),
+        ("clutch1_pressure", cl.pressure(v.aux("A_FN1")), "Pa"),
+        ("clutch2_pressure", cl.pressure(v.aux("A_FN2")), "Pa"),
+        # the friction torque the clutches actually transmit (locked: the constraint torque)
+        ("clutch1_torque_transmitted", tc1, "N·m"),
+        ("clutch2_torque_transmitted", tc2, "N·m"),
+        ("slip_speed", slip1, "rad/s"),
+        ("slip_power", tc1 * slip1, "W"),
+        ("slip_work", v.y("E_CLUTCH1"), "J"),
+        ("clutch2_slip_speed", slip2, "rad/s"),
+        ("clutch2_slip_power", tc2 * slip2, "W"),
+        ("clutch2_slip_work", v.y("E_CLUTCH2"), "J"),
+    ]
+
+
+#: The clutches' declaration (:mod:`dctval.model.declare`): two stick–slip elements between
+#: the clutch master F2 and the discs C1, C2.
+SUBSYSTEM = Subsystem(
+    "clutch", "two dry clutches with stick–slip",
+    params=(
+        Param("P_I_C1", "kg·m²", "clutch.disc_inertia[0]"),
+        Param("P_I_C2", "kg·m²", "clutch.disc_inertia[1]"),
+        Param("P_CL_MUK", "1", "clutch.mu_kinetic"),
+        Param("P_CL_MUS", "1", "clutch.mu_static"),
+        Param("P_CL_REFF", "m", "clutch.effective_radius"),
+        Param("P_CL_Z", "1", "clutch.surfaces"),
+        Param("P_CL_FMAX", "N", "clutch.max_normal_force"),
+        Param("P_CL_GAMMA", "1", "clutch.friction_slip_gradient"),
+        Param("P_CL_SREF", "rad/s", "clutch.friction_reference_slip"),
+    ),
+    outputs=(
+        Output("A_TC1", "N·m", "clutch-1 transmitted torque (locked: constraint torque)"),
+        Output("A_TC2", "N·m", "clutch-2 transmitted torque (locked: constraint torque)"),
+        Output("A_CAP1", "N·m", "clutch-1 static capacity"),
+        Output("A_CAP2", "N·m", "clutch-2 static capacity"),
+        Output("A_FN1", "N", "clutch-1 clamp force"),
+        Output("A_FN2", "N", "clutch-2 clamp force"),
+    ),
+    energy=(
+        Energy("E_CLUTCH1", "clutch1_slip", "dissipated", "clutch-1 slip work"),
+        Energy("E_CLUTCH2", "clutch2_slip", "dissipated", "clutch-2 slip work"),
+    ),
+    elements=(
+        StickSlip("C1", "F2", "C1", "A_TC1", "A_CAP1", "E_CLUTCH1", "P_I_F2", "P_I_C1",
+                  in_step=True, record_lockup=True),
+        StickSlip("C2", "F2", "C2", "A_TC2", "A_CAP2", "E_CLUTCH2", "P_I_F2", "P_I_C2",
+                  in_step=True),
+    ),
+    signals=_signals)

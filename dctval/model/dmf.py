@@ -23,6 +23,8 @@ import math
 
 from numba import njit
 
+from dctval.model.declare import Param, Subsystem
+
 
 @njit(cache=True)
 def dmf_spring_torque(phi: float, k1: float, k2: float, k3: float, phi1: float,
@@ -70,3 +72,24 @@ def dmf_spring_energy(phi: float, k1: float, k2: float, k3: float, phi1: float,
     t2 = t1 + k2 * d2
     d = a - phi2
     return e2 + t2 * d + 0.5 * k3 * d * d
+
+
+def _signals(v) -> list:
+    return [("dmf_twist", v.th("F1") - v.th("F2"), "rad")]
+
+
+#: The dual-mass flywheel's declaration (:mod:`dctval.model.declare`).
+SUBSYSTEM = Subsystem(
+    "dmf", "dual-mass flywheel: three-stage arc spring, damping, hysteresis (eq. 2)",
+    params=(
+        Param("P_I_F2", "kg·m²", "dmf.secondary_inertia", "DMF secondary + clutch housing"),
+        Param("P_DMF_K1", "N·m/rad", "dmf.stiffness[0]"),
+        Param("P_DMF_K2", "N·m/rad", "dmf.stiffness[1]"),
+        Param("P_DMF_K3", "N·m/rad", "dmf.stiffness[2]"),
+        Param("P_DMF_PHI1", "rad", "dmf.stage_angles[0]"),
+        Param("P_DMF_PHI2", "rad", "dmf.stage_angles[1]"),
+        Param("P_DMF_C", "N·m·s/rad", "dmf.damping"),
+        Param("P_DMF_TH", "N·m", "dmf.hysteresis_torque"),
+        Param("P_DMF_WH", "rad/s", "dmf.hysteresis_speed"),
+    ),
+    signals=_signals)

@@ -26,6 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
+from dctval.model.declare import Array, Energy, Output, Param, Subsystem
+
 
 @njit(cache=True)
 def interp_table(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
@@ -160,3 +162,57 @@ def engine_torque(theta: np.ndarray, omega: np.ndarray, pedal: np.ndarray, param
                   + reciprocating_torque(theta[i], omega[i], e.reciprocating_mass,
                                          e.crank_radius, e.rod_ratio, e.cylinders))
     return out
+
+
+def _derive(ctx) -> dict:
+    e = ctx.params.engine
+    return {
+        "P_I_F1": e.inertia + ctx.params.dmf.primary_inertia,
+        "AR_ENGMAP": [e.map_speed, e.full_load_torque, e.drag_torque],
+        "AR_HARM": [e.harmonic_orders, e.harmonic_amplitudes, e.harmonic_phases],
+    }
+
+
+def _signals(v) -> list:
+    return [
+        # what the ECU reports: the mean ("actual") torque, no firing harmonics
+        ("engine_torque", v.aux("A_TEM"), "N·m"),
+        ("crank_speed", v.om("F1"), "rad/s"),
+        # instantaneous crank torque: mean × (1 + firing harmonics) + reciprocating inertia
+        ("engine_torque_total", v.aux("A_TE"), "N·m"),
+        ("reciprocating_force", v.aux("A_FREE"), "N"),
+    ]
+
+
+#: The engine's declaration (:mod:`dctval.model.declare`).
+SUBSYSTEM = Subsystem(
+    "engine", "mean torque map, firing harmonics, crank-slider inertia (eq. 1)",
+    params=(
+        Param("P_I_F1", "kg·m²", None, "crank train + DMF primary inertia"),
+        Param("P_E_PEXP", "1", "engine.pedal_exponent"),
+        Param("P_E_MREC", "kg", "engine.reciprocating_mass"),
+        Param("P_E_R", "m", "engine.crank_radius"),
+        Param("P_E_LAM", "1", "engine.rod_ratio"),
+        Param("P_E_NCYL", "1", "engine.cylinders"),
+        Param("P_E_INST", "rad", "engine.installation_angle"),
+        Param("P_E_FPX", "m", "engine.force_point[0]"),
+        Param("P_E_FPY", "m", "engine.force_point[1]"),
+        Param("P_E_FPZ", "m", "engine.force_point[2]"),
+        Param("P_E_KP", "N·m·s/rad", "engine.speed_kp"),
+        Param("P_E_KI", "N·m/rad", "engine.speed_ki"),
+        Param("P_E_IDLE", "rad/s", "engine.idle_speed"),
+    ),
+    outputs=(
+        Output("A_TE", "N·m", "instantaneous crank torque (mean × harmonics + reciprocating)"),
+        Output("A_TEM", "N·m", "mean engine torque after the controls"),
+        Output("A_FREE", "N", "free reciprocating force along the cylinder axis"),
+    ),
+    energy=(
+        Energy("E_ENGINE", "engine", "input", "engine work ∫T_e ω dt"),
+        Energy("E_FREE_FORCE", "free_force", "input", "work of the free reciprocating force"),
+    ),
+    arrays=(
+        Array("AR_ENGMAP", "map speed [rad/s], full-load and drag torque [N·m]"),
+        Array("AR_HARM", "harmonic orders [1], amplitudes [1], phases [rad]"),
+    ),
+    derive=_derive, signals=_signals)

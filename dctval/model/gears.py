@@ -37,6 +37,8 @@ import math
 import numpy as np
 from numba import njit
 
+from dctval.model.declare import Array, Energy, Output, Param, Subsystem
+
 
 def mesh_stiffness_coefficients(k_single: float, contact_ratio: float,
                                 harmonics: int) -> tuple[float, np.ndarray]:
@@ -92,3 +94,47 @@ def mesh_stiffness(theta1: float, teeth: float, gamma: float, k_mean: float,
 def mesh_damping(k_mean: float, m1: float, m2: float, zeta: float) -> float:
     """Mesh damping c₁₂ [N·s/m] of eq. 5 from k̄ [N/m], equivalent masses [kg] and ζ [1]."""
     return 2.0 * zeta * math.sqrt(k_mean * m1 * m2 / (m1 + m2))
+
+
+#: (pinion, wheel) inertias of the rows of ``AR_MESH``: 1st, 2nd, final drive 1, final drive 2,
+#: 3rd (the rows of the gears: :data:`dctval.model.layout.MESH_ROW_OF_GEAR`)
+MESH_PAIRS = (("G1", "O1"), ("G2", "O2"), ("O1", "DF"), ("O2", "DF"), ("G1", "O1"))
+_MESH_INERTIA = {"G1": "P_I_G1", "G2": "P_I_G2", "O1": "P_I_O1", "O2": "P_I_O2",
+                 "DF": "P_I_DF"}
+
+
+def _derive(ctx) -> dict:
+    """Mesh rows (r_p, r_w, z, γ, k̄, c) and stiffness harmonics of every mesh (eqs. 3–5)."""
+    g = ctx.params.gears
+    meshes = (g.first, g.second, g.final1, g.final2, g.third)
+    n_h = max(m.harmonics for m in meshes)
+    mesh = np.zeros((len(meshes), 6))
+    coef = np.zeros((len(meshes), n_h))
+    for j, (m, (ip, iw)) in enumerate(zip(meshes, MESH_PAIRS)):
+        k_mean, a_l = mesh_stiffness_coefficients(m.single_tooth_stiffness, m.contact_ratio,
+                                                  m.harmonics)
+        rp, rw = m.pinion_radius, m.wheel_radius
+        m1 = ctx[_MESH_INERTIA[ip]] / rp**2
+        m2 = ctx[_MESH_INERTIA[iw]] / rw**2
+        mesh[j] = (rp, rw, m.teeth_pinion, m.phase, k_mean,
+                   mesh_damping(k_mean, m1, m2, m.damping_ratio))
+        coef[j, :m.harmonics] = a_l
+    return {"AR_MESH": mesh, "AR_MESHCOEF": coef}
+
+
+#: The gear meshes' declaration (:mod:`dctval.model.declare`).
+SUBSYSTEM = Subsystem(
+    "gears", "gear meshes with time-varying stiffness (eqs. 3–5), shafts and differential",
+    params=(
+        Param("P_I_G1", "kg·m²", "gears.input_inertia[0]", "input shaft 1 with its pinions"),
+        Param("P_I_G2", "kg·m²", "gears.input_inertia[1]", "input shaft 2 with its pinions"),
+        Param("P_I_O1", "kg·m²", "gears.output_inertia[0]"),
+        Param("P_I_O2", "kg·m²", "gears.output_inertia[1]"),
+        Param("P_I_DF", "kg·m²", "gears.differential_inertia"),
+    ),
+    outputs=(Output("A_MESH1", "N", "mesh force of the gear engaged on input shaft 1"),),
+    energy=(Energy("E_MESH_PARAM", "mesh_parametric", "input",
+                   "work of the time-varying mesh stiffness ½ k̇ δ²"),),
+    arrays=(Array("AR_MESH", "mesh rows: r_p, r_w [m], z [1], γ [rad], k̄ [N/m], c [N·s/m]"),
+            Array("AR_MESHCOEF", "mesh stiffness harmonics [N/m] per row")),
+    derive=_derive)

@@ -33,6 +33,8 @@ import math
 import numpy as np
 from numba import njit
 
+from dctval.model.declare import Array, Energy, Output, Param, Subsystem
+
 
 def mount_preloads(positions: np.ndarray, weight: float) -> np.ndarray:
     """Static vertical mount forces [N] carrying ``weight`` [N] with no moment about the CG.
@@ -175,3 +177,54 @@ def mount_forces(q: np.ndarray, qd: np.ndarray, xb: float, zb: float, pb: float,
         fzb -= fz
         myb += -fbx * (bz + sz) + fbz * (bx + sx)
     return fxb, fzb, myb, pdiss, energy
+
+
+def _derive(ctx) -> dict:
+    """Mount preloads of the powertrain at rest, the mount arrays and the inertia tensor."""
+    from dctval.model.resistance import GRAVITY
+
+    mo = ctx.params.mounts
+    positions = np.asarray(mo.positions, dtype=np.float64)
+    preload = mount_preloads(positions, mo.mass * GRAVITY)
+    pt_i = inertia_tensor(*mo.inertia)
+    return {"P_MF0": preload[0], "P_MF1": preload[1], "P_MF2": preload[2],
+            "AR_MPOS": positions, "AR_MK": mo.stiffness, "AR_MC": mo.damping,
+            "AR_PTINV": np.linalg.inv(pt_i), "pt_inertia": pt_i}
+
+
+def _signals(v) -> list:
+    return [
+        ("mount_force_x", v.aux("A_MOUNT_FX"), "N"),
+        ("mount_force_z", v.aux("A_MOUNT_FZ"), "N"),
+        ("housing_reaction_torque", v.aux("A_PT_MY"), "N·m"),
+        ("powertrain_x", v.q("PX"), "m"),
+        ("powertrain_z", v.q("PZ"), "m"),
+        ("powertrain_pitch", v.q("PRY"), "rad"),
+    ]
+
+
+#: The powertrain mounts' declaration (:mod:`dctval.model.declare`).
+SUBSYSTEM = Subsystem(
+    "mounts", "the powertrain on three mounts with end stops (eqs. 6–12, 19–23)",
+    params=(
+        Param("P_MP", "kg", "mounts.mass"),
+        Param("P_CGX", "m", "mounts.cg[0]"),
+        Param("P_CGY", "m", "mounts.cg[1]"),
+        Param("P_CGZ", "m", "mounts.cg[2]"),
+        Param("P_MS_GAP", "m", "mounts.end_stop_gap"),
+        Param("P_MS_K", "N/m", "mounts.end_stop_stiffness"),
+        Param("P_MF0", "N", None, "static preload of mount 1"),
+        Param("P_MF1", "N", None, "static preload of mount 2"),
+        Param("P_MF2", "N", None, "static preload of mount 3"),
+    ),
+    outputs=(
+        Output("A_MOUNT_FX", "N", "mount force on the body, x"),
+        Output("A_MOUNT_FZ", "N", "mount force on the body, z"),
+        Output("A_PT_MY", "N·m", "driveline reaction torque on the housing about y"),
+    ),
+    energy=(Energy("E_REACTION", "housing_reaction", "input",
+                   "work of the driveline's reaction on the moving housing"),),
+    arrays=(Array("AR_MPOS", "mount positions [m]"), Array("AR_MK", "mount stiffness [N/m]"),
+            Array("AR_MC", "mount damping [N·s/m]"),
+            Array("AR_PTINV", "inverse inertia tensor of the powertrain [1/(kg·m²)]")),
+    derive=_derive, signals=_signals)

@@ -25,6 +25,7 @@ import math
 from numba import njit
 
 from dctval.core.constants import STANDARD_GRAVITY
+from dctval.model.declare import Energy, Param, Subsystem
 
 #: Standard gravity [m/s²].
 GRAVITY = STANDARD_GRAVITY
@@ -49,3 +50,18 @@ def aerodynamic_drag_force(rho: float, c_d: float, area: float, v: float) -> flo
 def grade_resistance_force(mass: float, grade: float, g: float) -> float:
     """Downhill component of gravity [N] for ``mass`` [kg] on ``grade`` [1], g [m/s²]."""
     return mass * g * grade / math.sqrt(1.0 + grade * grade)
+
+
+def _derive(ctx) -> dict:
+    b = ctx.params.body
+    return {"P_CDA": 0.5 * b.air_density * b.drag_coefficient * b.frontal_area}
+
+
+#: The driving resistances' declaration (:mod:`dctval.model.declare`).
+SUBSYSTEM = Subsystem(
+    "resistance", "rolling resistance and aerodynamic drag",
+    params=(Param("P_FR", "1", "body.rolling_resistance"),
+            Param("P_CDA", "kg/m", None, "½ ρ c_d A")),
+    energy=(Energy("E_ROLLING", "rolling", "dissipated", "rolling resistance work"),
+            Energy("E_AERO", "aero", "dissipated", "aerodynamic drag work")),
+    derive=_derive)

@@ -58,6 +58,7 @@ import numpy as np
 from numba import njit
 
 from dctval.core.errors import InputError
+from dctval.model.declare import Array, Output, Param, Subsystem
 
 #: Reference spatial frequency n0 [1/m] of ISO 8608 / GB 7031.
 N0 = 0.1
@@ -297,3 +298,23 @@ def make_road(
     zr, slope = ramp_profile(x, float(grade), float(ramp_start), float(ramp_transition))
     z = np.ascontiguousarray(q + zr, dtype=np.float64)
     return RoadProfile(float(x0), float(dx), z, np.ascontiguousarray(slope, dtype=np.float64))
+
+
+def _derive(ctx) -> dict:
+    road = ctx.road
+    return {"P_ROAD_X0": road.x0, "P_ROAD_DX": road.dx, "AR_ROAD": [road.z, road.grade]}
+
+
+def _signals(v) -> list:
+    return [("road_height_f", v.aux("A_ROAD"), "m"), ("road_height_r", v.aux("A_ROAD", 2), "m")]
+
+
+#: The road's declaration (:mod:`dctval.model.declare`): the profile under the wheels.
+SUBSYSTEM = Subsystem(
+    "road", "road profile and macro grade on a uniform grid",
+    params=(Param("P_ROAD_X0", "m", None, "start of the road grid"),
+            Param("P_ROAD_DX", "m", None, "road grid spacing")),
+    outputs=(Output("A_ROAD", "m", "road height under each wheel centre", size=4),
+             Output("A_GRADE", "1", "macro grade under the front axle")),
+    arrays=(Array("AR_ROAD", "road height [m] and macro grade [1] on the grid"),),
+    derive=_derive, signals=_signals)

@@ -37,43 +37,14 @@ from dctval.core.errors import DctvalError, InputError
 from dctval.core.recording import Recording, RecordingMetadata, Signal
 from dctval.model.assembly import ModelData, pack, rhs
 from dctval.model.control import ReplayInputs
+from dctval.model.declare import RecordingView, recording_signals
 from dctval.model.integrate import rk4_chunk, sample
 from dctval.model.layout import (
-    A_AX,
-    A_AZ,
-    A_BCAP,
-    A_FN1,
-    A_FN2,
-    A_FREE,
-    A_LOAD,
-    A_MOUNT_FX,
-    A_MOUNT_FZ,
-    A_PEDAL,
-    A_PT_MY,
-    A_ROAD,
-    A_SLIP,
-    A_SUSP,
-    A_SYNC1,
-    A_TC1,
-    A_TC1CMD,
-    A_TC2,
-    A_TC2CMD,
-    A_TE,
-    A_TEM,
-    A_THS,
-    A_WTARGET,
     AR_REPLAY,
-    C1,
-    C2,
-    D_GEAR,
-    D_PHASE,
-    D_SEL1,
-    D_SEL2,
-    D_TARGET,
-    E_CLUTCH1,
-    E_CLUTCH2,
     F1,
     F2,
+    FIXED,
+    LAYOUT,
     M_DIR_B,
     M_DIR_C1,
     M_DIR_C2,
@@ -84,7 +55,6 @@ from dctval.model.layout import (
     NMODE,
     NMS,
     NQ,
-    NR,
     NY,
     OM,
     P_A,
@@ -95,13 +65,9 @@ from dctval.model.layout import (
     P_TBRAKE,
     PB,
     PRY,
-    PX,
     PZ,
-    TH,
-    W0,
     WX,
     WZ,
-    XB,
     ZB,
     Q,
     U,
@@ -363,85 +329,20 @@ def simulate(scenario="flat", params: VehicleParams | None = None, *, duration: 
 
 def build_recording(t: np.ndarray, y: np.ndarray, aux: np.ndarray, data: ModelData,
                     params: VehicleParams) -> Recording:
-    """The simulated signals as a :class:`~dctval.core.recording.Recording`."""
-    # wheel speed sensors: ω times the rolling radius under the static load (what an ESP's
-    # calibrated dynamic radius gives)
-    r_front, r_rear = data.reference[0, 1], data.reference[2, 1]
-    om = y[:, OM:OM + NR]
-    slip = om[:, F2] - om[:, C1]
-    tc1 = aux[:, A_TC1]
-    ax = aux[:, A_AX]
-    az = aux[:, A_AZ]
-    brake_max = data.p[P_TBRAKE]
-    signals = {
-        # canonical quantities (SI)
-        "engine_speed": (om[:, F2], "rad/s"),
-        "clutch1_speed": (om[:, C1], "rad/s"),
-        "clutch2_speed": (om[:, C2], "rad/s"),
-        # what the ECU reports: the mean ("actual") torque, no firing harmonics
-        "engine_torque": (aux[:, A_TEM], "N·m"),
-        # what the TCU reports: the commanded torque capacity (= the transmitted torque while
-        # slipping, above it when locked); clutch 2 is open
-        "clutch1_torque": (aux[:, A_TC1CMD], "N·m"),
-        "clutch2_torque": (aux[:, A_TC2CMD], "N·m"),
-        "clutch1_pressure": (params.clutch.pressure(aux[:, A_FN1]), "Pa"),
-        "clutch2_pressure": (params.clutch.pressure(aux[:, A_FN2]), "Pa"),
-        "accel_x": (ax, "m/s²"),
-        "accel_z": (az, "m/s²"),
-        "vehicle_speed": (y[:, V + XB], "m/s"),
-        "wheel_speed_fl": (om[:, W0] * r_front, "m/s"),
-        "wheel_speed_fr": (om[:, W0 + 1] * r_front, "m/s"),
-        "wheel_speed_rl": (om[:, W0 + 2] * r_rear, "m/s"),
-        "wheel_speed_rr": (om[:, W0 + 3] * r_rear, "m/s"),
-        "accelerator_pedal": (aux[:, A_PEDAL], "1"),
-        "brake": (aux[:, A_BCAP] / brake_max if brake_max > 0 else aux[:, A_BCAP] * 0, "1"),
-        "gear": (y[:, D_GEAR], "1"),
-        # model-only signals
-        "crank_speed": (om[:, F1], "rad/s"),
-        # instantaneous crank torque: mean × (1 + firing harmonics) + reciprocating inertia
-        "engine_torque_total": (aux[:, A_TE], "N·m"),
-        "engine_speed_target": (aux[:, A_WTARGET], "rad/s"),
-        # the friction torque the clutches actually transmit (locked: the constraint torque)
-        "clutch1_torque_transmitted": (tc1, "N·m"),
-        "clutch2_torque_transmitted": (aux[:, A_TC2], "N·m"),
-        "jerk_x": (np.gradient(ax, t), "m/s³"),
-        "jerk_z": (np.gradient(az, t), "m/s³"),
-        "slip_speed": (slip, "rad/s"),
-        "slip_power": (tc1 * slip, "W"),
-        "slip_work": (y[:, E_CLUTCH1], "J"),
-        "clutch2_slip_speed": (om[:, F2] - om[:, C2], "rad/s"),
-        "clutch2_slip_power": (aux[:, A_TC2] * (om[:, F2] - om[:, C2]), "W"),
-        "clutch2_slip_work": (y[:, E_CLUTCH2], "J"),
-        "shift_phase": (y[:, D_PHASE], "1"),
-        "target_gear": (y[:, D_TARGET], "1"),
-        "shaft1_gear": (y[:, D_SEL1], "1"),
-        "shaft2_gear": (y[:, D_SEL2], "1"),
-        "synchroniser_torque_1": (aux[:, A_SYNC1], "N·m"),
-        "synchroniser_torque_2": (aux[:, A_SYNC1 + 1], "N·m"),
-        "mount_force_x": (aux[:, A_MOUNT_FX], "N"),
-        "mount_force_z": (aux[:, A_MOUNT_FZ], "N"),
-        "suspension_force_f": (aux[:, A_SUSP] + aux[:, A_SUSP + 1], "N"),
-        "suspension_force_r": (aux[:, A_SUSP + 2] + aux[:, A_SUSP + 3], "N"),
-        "tyre_load_f": (aux[:, A_LOAD] + aux[:, A_LOAD + 1], "N"),
-        "tyre_load_r": (aux[:, A_LOAD + 2] + aux[:, A_LOAD + 3], "N"),
-        "wheel_slip_f": (0.5 * (aux[:, A_SLIP] + aux[:, A_SLIP + 1]), "1"),
-        "wheel_slip_r": (0.5 * (aux[:, A_SLIP + 2] + aux[:, A_SLIP + 3]), "1"),
-        "road_height_f": (aux[:, A_ROAD], "m"),
-        "road_height_r": (aux[:, A_ROAD + 2], "m"),
-        "halfshaft_torque": (aux[:, A_THS] + aux[:, A_THS + 1], "N·m"),
-        "housing_reaction_torque": (aux[:, A_PT_MY], "N·m"),
-        "reciprocating_force": (aux[:, A_FREE], "N"),
-        "dmf_twist": (y[:, TH + F1] - y[:, TH + F2], "rad"),
-        "vehicle_position": (y[:, Q + XB], "m"),
-        "body_z": (y[:, Q + ZB], "m"),
-        "body_pitch": (y[:, Q + PB], "rad"),
-        "powertrain_x": (y[:, Q + PX], "m"),
-        "powertrain_z": (y[:, Q + PZ], "m"),
-        "powertrain_pitch": (y[:, Q + PRY], "rad"),
-    }
+    """The simulated signals as a :class:`~dctval.core.recording.Recording`.
+
+    Every declared subsystem's ``signals`` (:func:`dctval.model.declare.recording_signals`,
+    :data:`dctval.model.layout.SUBSYSTEMS`): the canonical quantities first, in the ingestion
+    layer's order (:data:`dctval.core.channels.QUANTITIES`), then the model-only signals in
+    declaration order. (The order is part of the output: the virtual vehicle draws its sensor
+    noise signal by signal.)
+    """
+    from dctval.core.channels import QUANTITIES
+
+    view = RecordingView(t, y, aux, data, params, LAYOUT, FIXED)
     rec = Recording(
         [Signal(name, t.copy(), np.asarray(v, dtype=np.float64), unit)
-         for name, (v, unit) in signals.items()],
+         for name, v, unit in recording_signals(LAYOUT, view, tuple(QUANTITIES))],
         metadata=RecordingMetadata(source_file=None, start_time=0.0),
     )
     return rec

@@ -51,6 +51,7 @@ import numpy as np
 from numba import njit
 
 from dctval.core.errors import InputError
+from dctval.model.declare import Param, Subsystem
 
 
 @njit(cache=True)
@@ -222,3 +223,16 @@ def get_surface(name: str) -> Surface:
         return SURFACES[name]
     except KeyError:
         raise InputError(None, f"unknown surface {name!r}; known: {', '.join(SURFACES)}") from None
+
+
+def _derive(ctx) -> dict:
+    c1, c2, c3 = ctx.surface.coefficients
+    return {"P_C1": c1, "P_C2": c2, "P_C3": c3}
+
+
+#: The surface's declaration (:mod:`dctval.model.declare`): the scenario's adhesion curve.
+SUBSYSTEM = Subsystem(
+    "surface", "Burckhardt adhesion curve of the scenario's surface",
+    params=(Param("P_C1", "1", None, "Burckhardt c₁"), Param("P_C2", "1", None, "Burckhardt c₂"),
+            Param("P_C3", "1", None, "Burckhardt c₃")),
+    derive=_derive)

@@ -63,6 +63,7 @@ import numpy as np
 from numba import njit
 
 from dctval.core.errors import InputError
+from dctval.model.declare import Energy, Output, Param, State, Subsystem
 from dctval.model.road import road_height_slope
 from dctval.model.surfaces import adhesion_coefficient
 
@@ -388,3 +389,68 @@ def radial_damping_from_vertical(c_vertical: float, deflection: float, radius: f
     if n == 0:
         raise InputError(None, "no tyre element is in contact at this deflection")
     return float(c_vertical / n)
+
+
+def _derive(ctx) -> dict:
+    """Static corner loads on a level road, the radial-spring tyre's elements, the wheel
+    centres' reference heights and the low-speed damping of the transient slip."""
+    from dctval.model.resistance import GRAVITY
+
+    params = ctx.params
+    b, mo, s, ty = params.body, params.mounts, params.suspension, params.tyre
+    L = b.wheelbase
+    a = b.cg_to_front
+    grav = GRAVITY
+    # static corner loads on a level road: body and powertrain over the axles
+    d_pt = a - mo.cg[0]                     # powertrain CG behind the front axle [m]
+    front_sprung = b.mass * grav * (L - a) / L + mo.mass * grav * (L - d_pt) / L
+    rear_sprung = b.mass * grav * a / L + mo.mass * grav * d_pt / L
+    f0_f, f0_r = front_sprung / 2.0, rear_sprung / 2.0
+    load_f = f0_f + s.unsprung_mass[0] * grav
+    load_r = f0_r + s.unsprung_mass[1] * grav
+    nt = ty.elements
+    k_r = radial_stiffness_from_vertical(ty.vertical_stiffness, ty.nominal_load, ty.radius, nt)
+    c_r = radial_damping_from_vertical(ty.vertical_damping,
+                                       ty.nominal_load / ty.vertical_stiffness, ty.radius, nt)
+    zw_f = ty.radius - static_deflection(load_f, ty.radius, nt, k_r)
+    zw_r = ty.radius - static_deflection(load_r, ty.radius, nt, k_r)
+    c1, c2, c3 = ctx.surface.coefficients
+    slope0 = max(c1 * c2 - c3, 1e-6)          # μ'(0) of the adhesion curve
+    return {
+        "P_F0_F": f0_f, "P_F0_R": f0_r, "P_ZW_F": zw_f, "P_ZW_R": zw_r,
+        "P_HUBZ_F": zw_f - b.cg_height, "P_HUBZ_R": zw_r - b.cg_height,
+        "P_KR": k_r, "P_CR": c_r,
+        "P_TAU_D": ty.low_speed_damping * ty.relaxation_length / (ty.nominal_load * slope0),
+        "reference": np.array([[0.0, zw_f], [0.0, zw_f], [-L, zw_r], [-L, zw_r]]),
+    }
+
+
+def _signals(v) -> list:
+    return [
+        ("tyre_load_f", v.aux("A_LOAD") + v.aux("A_LOAD", 1), "N"),
+        ("tyre_load_r", v.aux("A_LOAD", 2) + v.aux("A_LOAD", 3), "N"),
+    ]
+
+
+#: The tyres' declaration (:mod:`dctval.model.declare`).
+SUBSYSTEM = Subsystem(
+    "tyre", "radial-spring tyre over the road, transient slip (eqs. 13–14)",
+    states=(State("U", "m", "longitudinal tyre deflection per wheel", size=4),),
+    params=(
+        Param("P_R", "m", "tyre.radius"),
+        Param("P_NT", "1", "tyre.elements"),
+        Param("P_SIGMA", "m", "tyre.relaxation_length"),
+        Param("P_KR", "N/m", None, "radial element stiffness"),
+        Param("P_CR", "N·s/m", None, "radial element damping"),
+        Param("P_TAU_D", "s", None, "low-speed damping time of the transient slip"),
+        Param("P_F0_F", "N", None, "static sprung load per front corner"),
+        Param("P_F0_R", "N", None, "static sprung load per rear corner"),
+        Param("P_ZW_F", "m", None, "front wheel centre height at rest"),
+        Param("P_ZW_R", "m", None, "rear wheel centre height at rest"),
+        Param("P_HUBZ_F", "m", None, "front hub height over the body CG"),
+        Param("P_HUBZ_R", "m", None, "rear hub height over the body CG"),
+    ),
+    outputs=(Output("A_LOAD", "N", "tyre normal load per wheel", size=4),),
+    energy=(Energy("E_TYRE_Z", "tyre_vertical", "dissipated", "radial-spring contact work"),
+            Energy("E_TYRE_X", "tyre_longitudinal", "dissipated", "longitudinal slip work")),
+    derive=_derive, signals=_signals)

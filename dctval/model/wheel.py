@@ -19,8 +19,10 @@ car on a slope exactly; |u| is held at σ (|κ| ≤ 1) while the wheel spins up.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
+from dctval.model.declare import Output, Param, Subsystem
 from dctval.model.surfaces import adhesion_coefficient
 
 #: Speed [m/s] below which the low-speed damping of the tyre deflection fades in.
@@ -82,3 +84,47 @@ def backlash_twist(twist: float, lash: float) -> float:
     if twist < -half:
         return twist + half
     return 0.0
+
+
+def _derive(ctx) -> dict:
+    """The rotational inertias [kg·m²] in the topology's order (F1 … W3)."""
+    names = ("P_I_F1", "P_I_F2", "P_I_C1", "P_I_C2", "P_I_G1", "P_I_G2", "P_I_O1", "P_I_O2",
+             "P_I_DF")
+    return {"inertia": np.array([ctx[n] for n in names] + [ctx["P_I_W"]] * 4)}
+
+
+def _signals(v) -> list:
+    # wheel speed sensors: ω times the rolling radius under the static load (what an ESP's
+    # calibrated dynamic radius gives)
+    r_front, r_rear = v.data.reference[0, 1], v.data.reference[2, 1]
+    return [
+        ("wheel_speed_fl", v.om("W0") * r_front, "m/s"),
+        ("wheel_speed_fr", v.om("W1") * r_front, "m/s"),
+        ("wheel_speed_rl", v.om("W2") * r_rear, "m/s"),
+        ("wheel_speed_rr", v.om("W3") * r_rear, "m/s"),
+        ("wheel_slip_f", 0.5 * (v.aux("A_SLIP") + v.aux("A_SLIP", 1)), "1"),
+        ("wheel_slip_r", 0.5 * (v.aux("A_SLIP", 2) + v.aux("A_SLIP", 3)), "1"),
+        ("halfshaft_torque", v.aux("A_THS") + v.aux("A_THS", 1), "N·m"),
+    ]
+
+
+#: The driveline's declaration (:mod:`dctval.model.declare`): input shafts, half shafts with
+#: the lash, wheels and their traction.
+SUBSYSTEM = Subsystem(
+    "driveline", "input shafts, half shafts with backlash, wheels, traction (eq. 24)",
+    params=(
+        Param("P_KS1", "N·m/rad", "driveline.input_shaft_stiffness[0]"),
+        Param("P_KS2", "N·m/rad", "driveline.input_shaft_stiffness[1]"),
+        Param("P_CS1", "N·m·s/rad", "driveline.input_shaft_damping[0]"),
+        Param("P_CS2", "N·m·s/rad", "driveline.input_shaft_damping[1]"),
+        Param("P_I_W", "kg·m²", "driveline.wheel_inertia"),
+        Param("P_HS_K", "N·m/rad", "driveline.halfshaft_stiffness"),
+        Param("P_HS_C", "N·m·s/rad", "driveline.halfshaft_damping"),
+        Param("P_HS_LASH", "rad", "driveline.backlash", "total lash, lumped in the half shaft"),
+    ),
+    outputs=(
+        Output("A_THS", "N·m", "half-shaft torques left/right", size=2),
+        Output("A_TRAC", "N", "traction force per wheel", size=4),
+        Output("A_SLIP", "1", "transient slip per wheel", size=4),
+    ),
+    derive=_derive, signals=_signals)

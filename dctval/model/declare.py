@@ -1,0 +1,428 @@
+"""Declared subsystems: what one model module puts into the flat vectors of the compiled model.
+
+Each subsystem module declares a :class:`Subsystem`: its continuous and discrete states
+(:class:`State`), its parameter slots (:class:`Param`, each read from a field of the parameter
+dataclasses or written by the subsystem's ``derive`` function), its auxiliary outputs
+(:class:`Output`), its energy integrals (:class:`Energy`), the 2-D arrays it hands the
+right-hand side (:class:`Array`), the Recording signals it makes from them (``signals``) and the
+stick–slip elements it owns (:class:`StickSlip`). :func:`generate` numbers all of them from the
+ordered tuple of declarations (:data:`dctval.model.layout.SUBSYSTEMS`); :mod:`dctval.model.layout`
+puts the numbers into its module globals, where the numba kernels read them as compile-time
+integer constants (``P_CL_MUK``, ``A_TC1`` …). :func:`pack_parameters` fills the parameter vector
+and the arrays by looping over the same declarations.
+
+This module imports nothing from the model, so any subsystem module can declare itself without
+an import cycle.
+
+Numbering (deterministic, in declaration order):
+
+* states: every subsystem's continuous states, then every energy integral, then every discrete
+  state — so the energy integrals (``E0`` …) and the discrete states (``D0`` … ``NY``) are
+  contiguous blocks;
+* parameters ``P_*`` (``NP``), outputs ``A_*`` (``NAUX``), arrays ``AR_*``: declaration order;
+* stick–slip elements: element k has its lock flag at ``k`` and its slip-direction flag at
+  ``n + k`` of the mode array (n elements, ``NMODE = 2 n``).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+KINDS = ("input", "dissipated")
+
+
+@dataclass(frozen=True)
+class State:
+    """A state (block) of ``y``: constant ``name`` is its first index, ``size`` entries.
+
+    ``discrete`` states have zero derivative and change between integrator steps only.
+    """
+
+    name: str
+    unit: str
+    description: str
+    size: int = 1
+    discrete: bool = False
+
+
+@dataclass(frozen=True)
+class Param:
+    """A slot of the parameter vector ``p``.
+
+    ``source`` is a path into :class:`~dctval.model.params.VehicleParams`
+    (``"clutch.mu_kinetic"``, ``"driveline.input_shaft_stiffness[1]"``); ``None`` means the
+    subsystem's ``derive`` function writes it (derived quantities, scenario inputs).
+    """
+
+    name: str
+    unit: str
+    source: str | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Output:
+    """An auxiliary output (block) of the right-hand side, ``size`` entries from ``name``."""
+
+    name: str
+    unit: str
+    description: str
+    size: int = 1
+
+
+@dataclass(frozen=True)
+class Energy:
+    """An energy integral [J] of ``y``: ``label`` names it in the balance, ``kind`` is
+    ``"input"`` (work put in) or ``"dissipated"``."""
+
+    name: str
+    label: str
+    kind: str
+    description: str
+
+
+@dataclass(frozen=True)
+class Array:
+    """A 2-D float64 array of the tuple ``ar`` handed to the right-hand side."""
+
+    name: str
+    description: str
+
+
+@dataclass(frozen=True)
+class StickSlip:
+    """A friction element that locks and unlocks (clutch, brake): the integrator's table row.
+
+    Attributes
+    ----------
+    name
+        Element name; its mode flags become ``M_LOCK_<NAME>`` and ``M_DIR_<NAME>``.
+    master, slave
+        Rotational inertia names (``"F2"``, ``"C1"``, ``"W0"`` …); ``slave=None`` for an
+        element against ground (a brake): slip = ω_master.
+    torque, capacity
+        Output names of the torque the element transmits (or, locked, must transmit) and of its
+        static capacity; ``"A_X[k]"`` is entry k of the block ``A_X``.
+    energy
+        Energy integral that books the slip work (and the residual kinetic energy on lock-up).
+    master_inertia, slave_inertia
+        Parameter slots of the two inertias (``None`` against ground).
+    in_step
+        Locate the slip reversal inside the step (clutches) instead of at the step end
+        (brakes).
+    record_lockup
+        Record the first lock-up time in ``ms[MS_TLOCK]`` (the launch clutch).
+    """
+
+    name: str
+    master: str
+    slave: str | None
+    torque: str
+    capacity: str
+    energy: str
+    master_inertia: str
+    slave_inertia: str | None
+    in_step: bool
+    record_lockup: bool = False
+
+
+@dataclass(frozen=True)
+class Subsystem:
+    """The declaration of one model subsystem (see the module docstring)."""
+
+    name: str
+    description: str
+    states: tuple[State, ...] = ()
+    params: tuple[Param, ...] = ()
+    outputs: tuple[Output, ...] = ()
+    energy: tuple[Energy, ...] = ()
+    arrays: tuple[Array, ...] = ()
+    elements: tuple[StickSlip, ...] = ()
+    #: ``derive(ctx) -> {slot name: value}``: the derived ``P_*`` slots and the ``AR_*`` arrays
+    #: of this subsystem, and extras of the packed model (``"inertia"`` …)
+    derive: Callable[[PackContext], Mapping[str, Any]] | None = None
+    #: ``signals(view) -> [(name, values, unit), …]``: this subsystem's Recording signals
+    signals: Callable[[RecordingView], list[tuple[str, np.ndarray, str]]] | None = None
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The numbering generated from an ordered tuple of declarations."""
+
+    subsystems: tuple[Subsystem, ...]
+    #: every generated constant: slot names → index, and NP, NAUX, NY, E0, D0, NMODE, NARRAYS
+    constants: Mapping[str, int]
+    #: declared slot → declaring subsystem's name
+    owner: Mapping[str, str]
+    #: stick–slip table: one row of int indices per element (see :func:`element_table`)
+    elements: tuple[tuple[int, ...], ...] = field(default=())
+
+    def __getitem__(self, name: str) -> int:
+        try:
+            return self.constants[name]
+        except KeyError:
+            raise KeyError(f"no slot {name!r} is declared") from None
+
+    def params(self) -> list[tuple[Subsystem, Param]]:
+        return [(s, q) for s in self.subsystems for q in s.params]
+
+    def outputs(self) -> list[tuple[Subsystem, Output]]:
+        return [(s, o) for s in self.subsystems for o in s.outputs]
+
+    def energies(self) -> list[Energy]:
+        return [e for s in self.subsystems for e in s.energy]
+
+
+_NAME = re.compile(r"^[A-Z][A-Z0-9_]*$")
+#: columns of a row of the stick–slip table
+(EL_MASTER, EL_SLAVE, EL_LOCK, EL_DIR, EL_TORQUE, EL_CAPACITY, EL_ENERGY, EL_I_MASTER,
+ EL_I_SLAVE, EL_IN_STEP, EL_RECORD_LOCKUP) = range(11)
+_REF = re.compile(r"^([A-Z][A-Z0-9_]*)(?:\[(\d+)\])?$")
+
+
+def generate(subsystems: tuple[Subsystem, ...], fixed: Mapping[str, int] | None = None
+             ) -> Layout:
+    """Number the states, parameters, outputs, arrays and mode flags of ``subsystems``.
+
+    ``fixed`` are constants of the model's topology (rotational inertia indices ``F1`` …)
+    the stick–slip elements refer to. Raises :class:`ValueError` for a name declared twice
+    or not in UPPER_CASE, an energy kind other than ``input``/``dissipated``, or an element
+    that names an undeclared inertia, output or energy integral.
+    """
+    fixed = dict(fixed or {})
+    constants: dict[str, int] = {}
+    owner: dict[str, str] = {}
+
+    def put(name: str, index: int, sub: Subsystem) -> None:
+        if not _NAME.match(name):
+            raise ValueError(f"{sub.name}: slot name {name!r} is not UPPER_CASE")
+        if name in constants or name in fixed:
+            raise ValueError(f"{sub.name}: {name} is already declared by "
+                             f"{owner.get(name, 'the topology')}")
+        constants[name] = index
+        owner[name] = sub.name
+
+    n = 0
+    for sub in subsystems:
+        for st in sub.states:
+            if not st.discrete:
+                put(st.name, n, sub)
+                n += st.size
+    constants_e0 = n
+    for sub in subsystems:
+        for en in sub.energy:
+            if en.kind not in KINDS:
+                raise ValueError(f"{sub.name}: energy {en.name} has kind {en.kind!r}, "
+                                 f"not one of {KINDS}")
+            put(en.name, n, sub)
+            n += 1
+    constants_d0 = n
+    for sub in subsystems:
+        for st in sub.states:
+            if st.discrete:
+                put(st.name, n, sub)
+                n += st.size
+    ny = n
+    for counter, attr in (("NP", "params"), ("NAUX", "outputs"), ("NARRAYS", "arrays")):
+        n = 0
+        for sub in subsystems:
+            for item in getattr(sub, attr):
+                put(item.name, n, sub)
+                n += getattr(item, "size", 1)
+        constants[counter] = n
+    elements = [(sub, el) for sub in subsystems for el in sub.elements]
+    n_el = len(elements)
+    table = []
+    for k, (sub, el) in enumerate(elements):
+        put(f"M_LOCK_{el.name.upper()}", k, sub)
+        put(f"M_DIR_{el.name.upper()}", n_el + k, sub)
+        row = []
+        for ref in (el.master, el.slave):
+            if ref is None:
+                row.append(-1)
+            elif ref in fixed:
+                row.append(fixed[ref])
+            else:
+                raise ValueError(f"{sub.name}: element {el.name} names inertia {ref!r}, "
+                                 "not one of the topology's")
+        row += [k, n_el + k]
+        for ref in (el.torque, el.capacity, el.energy, el.master_inertia, el.slave_inertia):
+            m = None if ref is None else _REF.match(ref)
+            if ref is None:
+                row.append(-1)
+            elif m is None or m.group(1) not in constants:
+                raise ValueError(f"{sub.name}: element {el.name} names {ref!r}, which no "
+                                 "declaration declares")
+            else:
+                row.append(constants[m.group(1)] + int(m.group(2) or 0))
+        row += [int(el.in_step), int(el.record_lockup)]
+        table.append(tuple(row))
+    constants.update({"NY": ny, "E0": constants_e0, "D0": constants_d0, "NMODE": 2 * n_el,
+                      "N_ELEMENTS": n_el})
+    return Layout(tuple(subsystems), constants, owner, tuple(table))
+
+
+# --- packing --------------------------------------------------------------------------------
+
+_PATH = re.compile(r"^([a-z_]+)\.([a-z_0-9]+)(?:\[(\d+)\])?$")
+
+
+def read_source(params, path: str) -> Any:
+    """The value at ``path`` (``"table.field"`` or ``"table.field[i]"``) of ``params``."""
+    m = _PATH.match(path)
+    if m is None:
+        raise ValueError(f"parameter source {path!r} is not 'table.field' or 'table.field[i]'")
+    value = getattr(getattr(params, m.group(1)), m.group(2))
+    return value if m.group(3) is None else value[int(m.group(3))]
+
+
+class PackContext:
+    """What a ``derive`` function sees: the inputs of the run and the slots packed so far.
+
+    ``ctx["P_X"]`` reads a parameter slot already written (by a subsystem declared earlier, or
+    a source slot of the subsystem itself); ``ctx.index("C1")`` any generated or topology
+    constant; ``ctx.extra`` what earlier ``derive`` functions returned besides slots.
+    """
+
+    def __init__(self, params, surface, road, replay, static: bool, layout: Layout,
+                 fixed: Mapping[str, int]) -> None:
+        self.params = params
+        self.surface = surface
+        self.road = road
+        self.replay = replay
+        self.static = static
+        self.layout = layout
+        self.fixed = fixed
+        self.p = np.zeros(layout.constants["NP"])
+        self.written: dict[str, str] = {}
+        self.arrays: dict[str, np.ndarray] = {}
+        self.extra: dict[str, Any] = {}
+
+    def __getitem__(self, name: str) -> float:
+        if name not in self.written:
+            raise KeyError(f"parameter slot {name} is read before it is packed (declare its "
+                           "subsystem earlier)")
+        return self.p[self.layout[name]]
+
+    def index(self, name: str) -> int:
+        return self.fixed[name] if name in self.fixed else self.layout[name]
+
+
+def _as_array(a) -> np.ndarray:
+    return np.ascontiguousarray(np.atleast_2d(np.asarray(a, dtype=np.float64)))
+
+
+def pack_parameters(layout: Layout, fixed: Mapping[str, int], params, surface, road,
+                    replay=None, *, static: bool = False) -> PackContext:
+    """Fill ``p`` and the arrays from the declarations: every subsystem in order, its source
+    slots first, then what its ``derive`` returns. Raises :class:`ValueError` when a slot is
+    written twice, a derive writes a slot it does not declare, or a slot or array is left
+    unwritten."""
+    ctx = PackContext(params, surface, road, replay, static, layout, fixed)
+    for sub in layout.subsystems:
+        derived = set()
+        for q in sub.params:
+            if q.source is None:
+                derived.add(q.name)
+                continue
+            ctx.p[layout[q.name]] = read_source(params, q.source)
+            ctx.written[q.name] = sub.name
+        declared_arrays = {a.name for a in sub.arrays}
+        values = sub.derive(ctx) if sub.derive is not None else {}
+        for name, value in values.items():
+            if name.startswith("P_"):
+                if name not in derived:
+                    raise ValueError(f"{sub.name}: derive writes {name}, which it does not "
+                                     "declare as a derived parameter")
+                if name in ctx.written:
+                    raise ValueError(f"{sub.name}: {name} is written twice")
+                ctx.p[layout[name]] = value
+                ctx.written[name] = sub.name
+            elif name.startswith("AR_"):
+                if name not in declared_arrays:
+                    raise ValueError(f"{sub.name}: derive returns array {name}, which it "
+                                     "does not declare")
+                ctx.arrays[name] = _as_array(value)
+            else:
+                ctx.extra[name] = value
+        missing = sorted(derived - set(ctx.written)) + sorted(declared_arrays - set(ctx.arrays))
+        if missing:
+            raise ValueError(f"{sub.name}: derive leaves {', '.join(missing)} unwritten")
+    return ctx
+
+
+def array_tuple(layout: Layout, ctx: PackContext) -> tuple:
+    """The arrays in ``AR_*`` order (the tuple ``ar`` of the right-hand side)."""
+    names = sorted((layout[a.name], a.name) for s in layout.subsystems for a in s.arrays)
+    return tuple(ctx.arrays[name] for _, name in names)
+
+
+# --- recording ------------------------------------------------------------------------------
+
+class RecordingView:
+    """What a ``signals`` function sees: the run's arrays, addressed by slot name.
+
+    ``view.om("C1")`` speeds [rad/s], ``view.th("F1")`` angles, ``view.q("XB")`` /
+    ``view.v("XB")`` planar positions/velocities, ``view.y("D_GEAR")`` any state,
+    ``view.aux("A_TC1", k)`` outputs (entry ``k`` of a block), ``view.p("P_TBRAKE")``.
+    """
+
+    def __init__(self, t, y, aux, data, params, layout: Layout,
+                 fixed: Mapping[str, int]) -> None:
+        self.t = t
+        self.states = y
+        self.outputs = aux
+        self.data = data
+        self.params = params
+        self.layout = layout
+        self.fixed = fixed
+
+    def _i(self, name: str) -> int:
+        return self.fixed[name] if name in self.fixed else self.layout[name]
+
+    def y(self, name: str, k: int = 0) -> np.ndarray:
+        return self.states[:, self._i(name) + k]
+
+    def om(self, name: str) -> np.ndarray:
+        return self.states[:, self._i("OM") + self._i(name)]
+
+    def th(self, name: str) -> np.ndarray:
+        return self.states[:, self._i("TH") + self._i(name)]
+
+    def q(self, name: str, k: int = 0) -> np.ndarray:
+        return self.states[:, self._i("Q") + self._i(name) + k]
+
+    def v(self, name: str, k: int = 0) -> np.ndarray:
+        return self.states[:, self._i("V") + self._i(name) + k]
+
+    def aux(self, name: str, k: int = 0) -> np.ndarray:
+        return self.outputs[:, self._i(name) + k]
+
+    def p(self, name: str) -> float:
+        return self.data.p[self._i(name)]
+
+
+def recording_signals(layout: Layout, view: RecordingView, first: tuple[str, ...] = ()
+                      ) -> list[tuple[str, np.ndarray, str]]:
+    """Every subsystem's signals: those named in ``first`` in that order, then the others in
+    declaration order. Raises :class:`ValueError` for a name made twice or a signal without a
+    unit."""
+    out: list[tuple[str, np.ndarray, str]] = []
+    seen: dict[str, str] = {}
+    for sub in layout.subsystems:
+        if sub.signals is None:
+            continue
+        for name, values, unit in sub.signals(view):
+            if name in seen:
+                raise ValueError(f"{sub.name}: signal {name} is already made by {seen[name]}")
+            if not unit:
+                raise ValueError(f"{sub.name}: signal {name} has no unit")
+            seen[name] = sub.name
+            out.append((name, values, unit))
+    rank = {name: k for k, name in enumerate(first)}
+    return sorted(out, key=lambda s: (0, rank[s[0]]) if s[0] in rank else (1, 0))
