@@ -10,15 +10,18 @@ r₁θ₁ − r₂θ₂ is formed from angles of at most a few thousand radians,
 ~1e-12 m, far below its ~1e-5 m size.
 
 Stick–slip events (:mod:`dctval.model.clutch`) are handled between steps, with the mode flags
-fixed inside a step so that the right-hand side is smooth within it:
+fixed inside a step so that the right-hand side is smooth within it. The clutches and the
+brakes are one element type: the declared table :data:`~dctval.model.layout.ELEMENTS` (one row
+per :class:`~dctval.model.declare.StickSlip`: its inertias, lock and direction flags, torque
+and capacity outputs, energy integral), which every check below loops over:
 
-* at the start of each step, a locked clutch or brake whose required torque exceeds its static
+* at the start of each step, a locked element whose required torque exceeds its static
   capacity unlocks (and the first stage is re-evaluated);
-* when a clutch's slip speed changes sign inside a step, the step is redone up to the
-  interpolated crossing, the clutch locks there if the torque needed to stay locked is within
-  its static capacity, and the step is completed in the new mode (the residual relative speed
-  is removed conserving momentum and its kinetic energy booked as slip work); brakes switch at
-  step ends.
+* when an ``in_step`` element's (a clutch's) slip speed changes sign inside a step, the step is
+  redone up to the interpolated crossing, the element locks there if the torque needed to stay
+  locked is within its static capacity, and the step is completed in the new mode (the
+  residual relative speed is removed conserving momentum and its kinetic energy booked as
+  slip work); the other elements (brakes, against ground) switch at step ends.
 
 :func:`solve_ivp_run` integrates the same right-hand side with :func:`scipy.integrate.solve_ivp`
 (RK45 by default) and terminal events for the same switches, for the benchmark.
@@ -32,35 +35,37 @@ import numpy as np
 from numba import njit
 
 from dctval.model.assembly import rhs
+from dctval.model.declare import (
+    EL_CAPACITY,
+    EL_DIR,
+    EL_ENERGY,
+    EL_I_MASTER,
+    EL_I_SLAVE,
+    EL_IN_STEP,
+    EL_LOCK,
+    EL_MASTER,
+    EL_RECORD_LOCKUP,
+    EL_SLAVE,
+    EL_TORQUE,
+)
 from dctval.model.layout import (
     A_BCAP,
     A_CAP1,
-    A_CAP2,
     A_TC1,
-    A_TC2,
     A_TOTHER,
     C1,
-    C2,
-    E_BRAKE,
-    E_CLUTCH1,
-    E_CLUTCH2,
+    ELEMENTS,
     F2,
     M_DIR_B,
     M_DIR_C1,
-    M_DIR_C2,
     M_LOCK_B,
     M_LOCK_C1,
-    M_LOCK_C2,
     MS_FAIL,
     MS_TLOCK,
+    N_ELEMENTS,
     NAUX,
     NY,
     OM,
-    P_I_C1,
-    P_I_C2,
-    P_I_F2,
-    P_I_W,
-    W0,
 )
 from dctval.model.shift import shift_update
 
@@ -76,54 +81,65 @@ def _sign(x: float) -> int:
 
 @njit(cache=True)
 def unlock_check(aux: np.ndarray, mode: np.ndarray) -> bool:
-    """Unlock every locked clutch/brake whose needed torque exceeds its static capacity.
+    """Unlock every locked stick–slip element whose needed torque exceeds its static capacity.
 
-    Returns whether a mode changed (the caller re-evaluates the right-hand side).
+    Loops over the declared elements (:data:`~dctval.model.layout.ELEMENTS`: the clutches, then
+    the brakes). Returns whether a mode changed (the caller re-evaluates the right-hand side).
     """
     changed = False
-    if mode[M_LOCK_C1] == 1 and abs(aux[A_TC1]) > aux[A_CAP1]:
-        mode[M_LOCK_C1] = 0
-        mode[M_DIR_C1] = _sign(aux[A_TC1])
-        changed = True
-    if mode[M_LOCK_C2] == 1 and abs(aux[A_TC2]) > aux[A_CAP2]:
-        mode[M_LOCK_C2] = 0
-        mode[M_DIR_C2] = _sign(aux[A_TC2])
-        changed = True
-    for i in range(4):
-        if mode[M_LOCK_B + i] == 1 and abs(aux[A_TOTHER + i]) > aux[A_BCAP]:
-            mode[M_LOCK_B + i] = 0
-            mode[M_DIR_B + i] = _sign(aux[A_TOTHER + i])
+    for k in range(N_ELEMENTS):
+        el = ELEMENTS[k]
+        torque = aux[el[EL_TORQUE]]
+        if mode[el[EL_LOCK]] == 1 and abs(torque) > aux[el[EL_CAPACITY]]:
+            mode[el[EL_LOCK]] = 0
+            mode[el[EL_DIR]] = _sign(torque)
             changed = True
     return changed
 
 
 @njit(cache=True)
-def try_lock_clutch(j: int, t: float, y: np.ndarray, mode: np.ndarray, ms: np.ndarray,
-                    p: np.ndarray, ar: tuple, work: np.ndarray, aux: np.ndarray) -> bool:
-    """Lock clutch ``j`` (0 = clutch 1) if the torque to stay locked is within its capacity.
+def element_slip(k: int, y: np.ndarray) -> float:
+    """Slip speed [rad/s] of stick–slip element ``k``: master − slave (ground: master)."""
+    el = ELEMENTS[k]
+    if el[EL_SLAVE] < 0:
+        return y[OM + el[EL_MASTER]]
+    return y[OM + el[EL_MASTER]] - y[OM + el[EL_SLAVE]]
 
-    On success the residual slip is removed conserving momentum, its kinetic energy is booked
-    as slip work and the first clutch-1 lock-up time is recorded; otherwise the mode is left
-    unlocked. Returns whether it locked.
+
+@njit(cache=True)
+def try_lock(k: int, t: float, y: np.ndarray, mode: np.ndarray, ms: np.ndarray,
+             p: np.ndarray, ar: tuple, work: np.ndarray, aux: np.ndarray) -> bool:
+    """Lock stick–slip element ``k`` if the torque to stay locked is within its capacity.
+
+    On success the residual slip is removed conserving momentum (against ground: the inertia
+    stops), its kinetic energy is booked in the element's energy integral and, for the launch
+    clutch, the first lock-up time is recorded; otherwise the mode is left unlocked. Returns
+    whether it locked.
     """
-    lock_i = M_LOCK_C1 if j == 0 else M_LOCK_C2
-    slave = C1 if j == 0 else C2
-    mode[lock_i] = 1
+    el = ELEMENTS[k]
+    mode[el[EL_LOCK]] = 1
     rhs(t, y, work, aux, mode, ms, p, ar)
-    cap = aux[A_CAP1] if j == 0 else aux[A_CAP2]
-    tc = aux[A_TC1] if j == 0 else aux[A_TC2]
+    cap = aux[el[EL_CAPACITY]]
+    tc = aux[el[EL_TORQUE]]
     if cap > 0.0 and abs(tc) <= cap:
-        slip = y[OM + F2] - y[OM + slave]
-        i_m = p[P_I_F2]
-        i_s = p[P_I_C1] if j == 0 else p[P_I_C2]
-        w = (i_m * y[OM + F2] + i_s * y[OM + slave]) / (i_m + i_s)
-        y[OM + F2] = w
-        y[OM + slave] = w
-        y[E_CLUTCH1 if j == 0 else E_CLUTCH2] += 0.5 * i_m * i_s / (i_m + i_s) * slip * slip
-        if j == 0 and ms[MS_TLOCK] > 1e8:
+        master = OM + el[EL_MASTER]
+        i_m = p[el[EL_I_MASTER]]
+        if el[EL_SLAVE] < 0:
+            slip = y[master]
+            y[el[EL_ENERGY]] += 0.5 * i_m * slip * slip
+            y[master] = 0.0
+        else:
+            slave = OM + el[EL_SLAVE]
+            slip = y[master] - y[slave]
+            i_s = p[el[EL_I_SLAVE]]
+            w = (i_m * y[master] + i_s * y[slave]) / (i_m + i_s)
+            y[master] = w
+            y[slave] = w
+            y[el[EL_ENERGY]] += 0.5 * i_m * i_s / (i_m + i_s) * slip * slip
+        if el[EL_RECORD_LOCKUP] == 1 and ms[MS_TLOCK] > 1e8:
             ms[MS_TLOCK] = t
         return True
-    mode[lock_i] = 0
+    mode[el[EL_LOCK]] = 0
     return False
 
 
@@ -149,44 +165,23 @@ def rk4_step(t: float, y: np.ndarray, h: float, k1: np.ndarray, mode: np.ndarray
 @njit(cache=True)
 def lock_check(t: float, y: np.ndarray, mode: np.ndarray, ms: np.ndarray, p: np.ndarray,
                ar: tuple, work: np.ndarray, aux: np.ndarray) -> bool:
-    """After a step: lock slipping clutches/brakes whose slip changed sign, if they can hold.
+    """After a step: lock slipping elements whose slip changed sign, if they can hold.
 
     ``work`` (NY) and ``aux`` (NAUX) are scratch arrays. Returns whether a mode changed.
     """
     changed = False
-    for j in range(2):
-        lock_i = M_LOCK_C1 if j == 0 else M_LOCK_C2
-        dir_i = M_DIR_C1 if j == 0 else M_DIR_C2
-        slave = C1 if j == 0 else C2
-        if mode[lock_i] == 1:
+    for k in range(N_ELEMENTS):
+        el = ELEMENTS[k]
+        if mode[el[EL_LOCK]] == 1:
             continue
-        slip = y[OM + F2] - y[OM + slave]
-        new_dir = _sign(slip)
-        old = mode[dir_i]
+        new_dir = _sign(element_slip(k, y))
+        old = mode[el[EL_DIR]]
         if old != 0 and new_dir != old:
-            if not try_lock_clutch(j, t, y, mode, ms, p, ar, work, aux):
-                mode[dir_i] = new_dir if new_dir != 0 else -old
+            if not try_lock(k, t, y, mode, ms, p, ar, work, aux):
+                mode[el[EL_DIR]] = new_dir if new_dir != 0 else -old
             changed = True
         elif old == 0:
-            mode[dir_i] = new_dir
-    for i in range(4):
-        if mode[M_LOCK_B + i] == 1:
-            continue
-        omega = y[OM + W0 + i]
-        new_dir = _sign(omega)
-        old = mode[M_DIR_B + i]
-        if old != 0 and new_dir != old:
-            mode[M_LOCK_B + i] = 1
-            rhs(t, y, work, aux, mode, ms, p, ar)
-            if aux[A_BCAP] > 0.0 and abs(aux[A_TOTHER + i]) <= aux[A_BCAP]:
-                y[E_BRAKE] += 0.5 * p[P_I_W] * omega * omega
-                y[OM + W0 + i] = 0.0
-            else:
-                mode[M_LOCK_B + i] = 0
-                mode[M_DIR_B + i] = new_dir if new_dir != 0 else -old
-            changed = True
-        elif old == 0:
-            mode[M_DIR_B + i] = new_dir
+            mode[el[EL_DIR]] = new_dir
     return changed
 
 
@@ -227,27 +222,22 @@ def rk4_chunk(t: float, y: np.ndarray, h: float, n_out: int, n_sub: int, mode: n
             rk4_step(t, y, h, k1, mode, ms, p, ar, k2, k3, k4, tmp, aux_s)
             t_new = t_start + (k * n_sub + s + 1) * h
             # locate a clutch's slip reversal inside the step: step to it, lock, finish the step
-            for j in range(2):
-                lock_i = M_LOCK_C1 if j == 0 else M_LOCK_C2
-                slave = C1 if j == 0 else C2
-                if mode[lock_i] == 1:
+            for j in range(N_ELEMENTS):
+                el = ELEMENTS[j]
+                if el[EL_IN_STEP] == 0 or mode[el[EL_LOCK]] == 1:
                     continue
-                s_old = y_old[OM + F2] - y_old[OM + slave]
-                s_new = y[OM + F2] - y[OM + slave]
-                if s_old * s_new < 0.0 and mode[M_DIR_C1 if j == 0 else M_DIR_C2] == _sign(s_old):
+                s_old = element_slip(j, y_old)
+                s_new = element_slip(j, y)
+                if s_old * s_new < 0.0 and mode[el[EL_DIR]] == _sign(s_old):
                     tau = s_old / (s_old - s_new)
                     for i in range(NY):
                         y[i] = y_old[i]
                     rk4_step(t, y, tau * h, k1, mode, ms, p, ar, k2, k3, k4, tmp, aux_s)
                     t_mid = t + tau * h
-                    if try_lock_clutch(j, t_mid, y, mode, ms, p, ar, work, aux_s):
-                        rhs(t_mid, y, k1, aux_s, mode, ms, p, ar)
-                        rk4_step(t_mid, y, (1.0 - tau) * h, k1, mode, ms, p, ar, k2, k3, k4,
-                                 tmp, aux_s)
-                    else:
-                        rhs(t_mid, y, k1, aux_s, mode, ms, p, ar)
-                        rk4_step(t_mid, y, (1.0 - tau) * h, k1, mode, ms, p, ar, k2, k3, k4,
-                                 tmp, aux_s)
+                    try_lock(j, t_mid, y, mode, ms, p, ar, work, aux_s)
+                    rhs(t_mid, y, k1, aux_s, mode, ms, p, ar)
+                    rk4_step(t_mid, y, (1.0 - tau) * h, k1, mode, ms, p, ar, k2, k3, k4,
+                             tmp, aux_s)
                     break
             t = t_new
             lock_check(t, y, mode, ms, p, ar, work, aux_s)
@@ -357,7 +347,7 @@ def solve_ivp_run(data, y0: np.ndarray, mode0: np.ndarray, ms0: np.ndarray, t_en
                 mode[M_DIR_B + best] = 1 if aux[A_TOTHER + best] > 0 else -1
         else:
             # slip zero crossing of clutch 1: lock if it can hold, else the slip reverses
-            if not try_lock_clutch(0, t, y, mode, ms, p, ar, work, aux_w):
+            if not try_lock(0, t, y, mode, ms, p, ar, work, aux_w):
                 mode[M_DIR_C1] = -mode[M_DIR_C1]
     return t_out[:filled], y_out[:filled], aux_out[:filled]
 
