@@ -142,7 +142,10 @@ BODY = Subsystem(
         Output("A_AX", "m/s²", "specific force at the sensor, body x"),
         Output("A_AZ", "m/s²", "specific force at the sensor, body z"),
     ),
-    derive=_body_derive, signals=_body_signals)
+    derive=_body_derive, signals=_body_signals,
+    kinetic=lambda v: (0.5 * v.p("P_MB") * (v.v("XB") ** 2 + v.v("ZB") ** 2)
+                       + 0.5 * v.p("P_IB") * v.v("PB") ** 2),
+    potential=lambda v: v.p("P_G") * v.p("P_MB") * v.q("ZB"))
 
 
 def _suspension_signals(v) -> list:
@@ -150,6 +153,39 @@ def _suspension_signals(v) -> list:
         ("suspension_force_f", v.aux("A_SUSP") + v.aux("A_SUSP", 1), "N"),
         ("suspension_force_r", v.aux("A_SUSP", 2) + v.aux("A_SUSP", 3), "N"),
     ]
+
+
+def _wheel_masses(v) -> np.ndarray:
+    return np.array([v.p("P_MW_F"), v.p("P_MW_F"), v.p("P_MW_R"), v.p("P_MW_R")])
+
+
+def _suspension_kinetic(v) -> np.ndarray:
+    return 0.5 * ((v.block("V", "WX", 4) ** 2 + v.block("V", "WZ", 4) ** 2)
+                  * _wheel_masses(v)).sum(axis=1)
+
+
+def _suspension_potential(v) -> np.ndarray:
+    """Wheels' gravity and the corner springs' energy (the same kernel as the RHS)."""
+    e = v.p("P_G") * (v.block("Q", "WZ", 4) * _wheel_masses(v)).sum(axis=1)
+    q = v.block("Q", 0, 17)
+    vq = v.block("V", 0, 17)
+    xb, zb, pb = v.index("XB"), v.index("ZB"), v.index("PB")
+    wx, wz = v.index("WX"), v.index("WZ")
+    a, L = v.p("P_A"), v.p("P_L")
+    for n in range(len(q)):
+        qn = q[n]
+        vn = vq[n]
+        for i in range(4):
+            front = i < 2
+            sx = a if front else a - L
+            sz = v.p("P_HUBZ_F") if front else v.p("P_HUBZ_R")
+            kz = v.p("P_KZ_F") if front else v.p("P_KZ_R")
+            kx = v.p("P_KX_F") if front else v.p("P_KX_R")
+            f0 = v.p("P_F0_F") if front else v.p("P_F0_R")
+            e[n] += corner_forces(qn[xb], qn[zb], qn[pb], vn[xb], vn[zb], vn[pb], sx, sz,
+                                  qn[wx + i], qn[wz + i], vn[wx + i], vn[wz + i], f0, kz, 0.0,
+                                  kx, 0.0)[5]
+    return e
 
 
 #: The suspension's declaration (:mod:`dctval.model.declare`).
@@ -168,4 +204,5 @@ SUSPENSION = Subsystem(
         Param("P_CX_R", "N·s/m", "suspension.longitudinal_damping[1]"),
     ),
     outputs=(Output("A_SUSP", "N", "upward suspension force on the body per wheel", size=4),),
-    signals=_suspension_signals)
+    signals=_suspension_signals, kinetic=_suspension_kinetic,
+    potential=_suspension_potential)

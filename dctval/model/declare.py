@@ -148,6 +148,10 @@ class Subsystem:
     derive: Callable[[PackContext], Mapping[str, Any]] | None = None
     #: ``signals(view) -> [(name, values, unit), …]``: this subsystem's Recording signals
     signals: Callable[[RecordingView], list[tuple[str, np.ndarray, str]]] | None = None
+    #: ``kinetic(view)``, ``potential(view)``: kinetic and potential energy [J] per state row
+    #: that this subsystem's masses and springs store (:mod:`dctval.model.energy` sums them)
+    kinetic: Callable[[RecordingView], np.ndarray] | None = None
+    potential: Callable[[RecordingView], np.ndarray] | None = None
 
 
 @dataclass(frozen=True)
@@ -365,7 +369,8 @@ def array_tuple(layout: Layout, ctx: PackContext) -> tuple:
 # --- recording ------------------------------------------------------------------------------
 
 class RecordingView:
-    """What a ``signals`` function sees: the run's arrays, addressed by slot name.
+    """What a ``signals``, ``kinetic`` or ``potential`` function sees: the run's arrays (n rows),
+    addressed by slot name.
 
     ``view.om("C1")`` speeds [rad/s], ``view.th("F1")`` angles, ``view.q("XB")`` /
     ``view.v("XB")`` planar positions/velocities, ``view.y("D_GEAR")`` any state,
@@ -382,29 +387,45 @@ class RecordingView:
         self.layout = layout
         self.fixed = fixed
 
-    def _i(self, name: str) -> int:
+    def index(self, name: str) -> int:
+        """A generated or topology constant."""
         return self.fixed[name] if name in self.fixed else self.layout[name]
 
     def y(self, name: str, k: int = 0) -> np.ndarray:
-        return self.states[:, self._i(name) + k]
+        return self.states[:, self.index(name) + k]
 
     def om(self, name: str) -> np.ndarray:
-        return self.states[:, self._i("OM") + self._i(name)]
+        return self.states[:, self.index("OM") + self.index(name)]
 
     def th(self, name: str) -> np.ndarray:
-        return self.states[:, self._i("TH") + self._i(name)]
+        return self.states[:, self.index("TH") + self.index(name)]
 
     def q(self, name: str, k: int = 0) -> np.ndarray:
-        return self.states[:, self._i("Q") + self._i(name) + k]
+        return self.states[:, self.index("Q") + self.index(name) + k]
 
     def v(self, name: str, k: int = 0) -> np.ndarray:
-        return self.states[:, self._i("V") + self._i(name) + k]
+        return self.states[:, self.index("V") + self.index(name) + k]
 
     def aux(self, name: str, k: int = 0) -> np.ndarray:
-        return self.outputs[:, self._i(name) + k]
+        return self.outputs[:, self.index(name) + k]
 
     def p(self, name: str) -> float:
-        return self.data.p[self._i(name)]
+        return self.data.p[self.index(name)]
+
+    def block(self, name: str, offset: int | str, size: int) -> np.ndarray:
+        """Columns ``name + offset`` … ``+ size`` of the states (``block("Q", PX, 3)``)."""
+        first = self.index(name) + (self.index(offset) if isinstance(offset, str) else offset)
+        return self.states[:, first:first + size]
+
+
+def stored_energy(layout: Layout, view: RecordingView, which: str) -> np.ndarray:
+    """Sum of every subsystem's ``kinetic`` or ``potential`` energy [J] per state row."""
+    total = np.zeros(view.states.shape[0])
+    for sub in layout.subsystems:
+        fn = getattr(sub, which)
+        if fn is not None:
+            total = total + fn(view)
+    return total
 
 
 def recording_signals(layout: Layout, view: RecordingView, first: tuple[str, ...] = ()

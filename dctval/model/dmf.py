@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from dctval.model.declare import Param, Subsystem
@@ -92,4 +93,8 @@ SUBSYSTEM = Subsystem(
         Param("P_DMF_TH", "N·m", "dmf.hysteresis_torque"),
         Param("P_DMF_WH", "rad/s", "dmf.hysteresis_speed"),
     ),
-    signals=_signals)
+    signals=_signals,
+    potential=lambda v: np.array([dmf_spring_energy(x, v.p("P_DMF_K1"), v.p("P_DMF_K2"),
+                                                    v.p("P_DMF_K3"), v.p("P_DMF_PHI1"),
+                                                    v.p("P_DMF_PHI2"))
+                                  for x in v.th("F1") - v.th("F2")]))

@@ -96,6 +96,11 @@ def mesh_damping(k_mean: float, m1: float, m2: float, zeta: float) -> float:
     return 2.0 * zeta * math.sqrt(k_mean * m1 * m2 / (m1 + m2))
 
 
+#: row of ``AR_MESH`` of each speed gear (index: gear 1 … 3; entry 0 unused); rows: 0 first,
+#: 1 second, 2 final drive 1, 3 final drive 2, 4 third
+MESH_ROW_OF_GEAR = (0, 0, 1, 4)
+#: columns of the ``AR_MESH`` rows
+MESH_RP, MESH_RW, MESH_Z, MESH_GAMMA, MESH_K, MESH_C = range(6)
 #: (pinion, wheel) inertias of the rows of ``AR_MESH``: 1st, 2nd, final drive 1, final drive 2,
 #: 3rd (the rows of the gears: :data:`dctval.model.layout.MESH_ROW_OF_GEAR`)
 MESH_PAIRS = (("G1", "O1"), ("G2", "O2"), ("O1", "DF"), ("O2", "DF"), ("G1", "O1"))
@@ -122,6 +127,32 @@ def _derive(ctx) -> dict:
     return {"AR_MESH": mesh, "AR_MESHCOEF": coef}
 
 
+def _potential(v) -> np.ndarray:
+    """Mesh potential ½ k(θ) δ² of the gear engaged on each input shaft (none while
+    synchronising, with the offset of its engagement) and of the two final drives."""
+    n = v.states.shape[0]
+    mesh = v.data.arrays[v.index("AR_MESH")]
+    coef = v.data.arrays[v.index("AR_MESHCOEF")]
+    order = np.arange(1, coef.shape[1] + 1)
+    e = np.zeros(n)
+    slots = (("G1", "O1", v.y("D_SEL1"), v.y("D_OFF1")), ("G2", "O2", v.y("D_SEL2"),
+                                                           v.y("D_OFF2")),
+             ("O1", "DF", None, None), ("O2", "DF", None, None))
+    for j, (ip, iw, sel, off) in enumerate(slots):
+        if sel is None:
+            rows = np.full(n, j)
+            off = np.zeros(n)
+        else:
+            rows = np.array(MESH_ROW_OF_GEAR)[np.clip(sel.astype(int), 0, 3)]
+        engaged = np.ones(n, dtype=bool) if j >= 2 else sel > 0.5
+        m = mesh[rows]
+        base = m[:, MESH_Z] * v.th(ip) + m[:, MESH_GAMMA]
+        k = m[:, MESH_K] + (coef[rows] * np.cos(base[:, None] * order)).sum(axis=1)
+        delta = m[:, MESH_RP] * v.th(ip) - m[:, MESH_RW] * v.th(iw) - off
+        e += np.where(engaged, 0.5 * k * delta**2, 0.0)
+    return e
+
+
 #: The gear meshes' declaration (:mod:`dctval.model.declare`).
 SUBSYSTEM = Subsystem(
     "gears", "gear meshes with time-varying stiffness (eqs. 3–5), shafts and differential",
@@ -137,4 +168,4 @@ SUBSYSTEM = Subsystem(
                    "work of the time-varying mesh stiffness ½ k̇ δ²"),),
     arrays=(Array("AR_MESH", "mesh rows: r_p, r_w [m], z [1], γ [rad], k̄ [N/m], c [N·s/m]"),
             Array("AR_MESHCOEF", "mesh stiffness harmonics [N/m] per row")),
-    derive=_derive)
+    derive=_derive, potential=_potential)

@@ -73,7 +73,8 @@ TOPOLOGY = Subsystem(
             State("Q", "m, rad", "planar positions (Q_NAMES)", size=NQ),
             State("V", "m/s, rad/s", "planar velocities", size=NQ)),
     energy=(Energy("E_DAMPERS", "dampers", "dissipated",
-                   "damper losses: DMF, shafts, meshes, half shafts, mounts, suspension"),))
+                   "damper losses: DMF, shafts, meshes, half shafts, mounts, suspension"),),
+    kinetic=lambda v: 0.5 * (v.block("OM", 0, NR) ** 2 * v.data.inertia).sum(axis=1))
 
 #: The ordered declarations the layout is generated from: adding a subsystem adds its
 #: declaration here (its slots are numbered after the ones before it).
@@ -120,7 +121,8 @@ NMS = MS_EV + 3 * MAX_SHIFTS
 
 # AR_SCHED rows: schedule pedal [1], upshift 1→2, 2→3, downshift 2→1, 3→2 [m/s];
 # AR_GEAR rows: replayed gear's times [s] and gears [1] (one row of (0, 1) when not replayed)
-# rows of AR_MESH: 0 first, 1 second, 2 final 1, 3 final 2, 4 third (MESH_ROW_OF_GEAR)
-MESH_ROW_OF_GEAR = (0, 0, 1, 4)   # index: gear 1 … 3 (entry 0 unused)
-# columns of AR_MESH rows
-MESH_RP, MESH_RW, MESH_Z, MESH_GAMMA, MESH_K, MESH_C = range(6)
+# rows and columns of AR_MESH: declared with the meshes (dctval.model.gears)
+MESH_ROW_OF_GEAR = gears.MESH_ROW_OF_GEAR
+MESH_RP, MESH_RW, MESH_Z, MESH_GAMMA, MESH_K, MESH_C = (gears.MESH_RP, gears.MESH_RW,
+                                                        gears.MESH_Z, gears.MESH_GAMMA,
+                                                        gears.MESH_K, gears.MESH_C)

@@ -203,6 +203,34 @@ def _signals(v) -> list:
     ]
 
 
+def _kinetic(v) -> np.ndarray:
+    w = v.block("V", "PRX", 3)
+    return (0.5 * v.p("P_MP") * (v.block("V", "PX", 3) ** 2).sum(axis=1)
+            + 0.5 * np.einsum("ni,ij,nj->n", w, v.data.pt_inertia, w))
+
+
+def _potential(v) -> np.ndarray:
+    """Powertrain gravity and the mounts' spring energy (the same kernel as the RHS)."""
+    e = v.p("P_G") * v.p("P_MP") * v.q("PZ")
+    q = v.block("Q", 0, 17)
+    vq = v.block("V", 0, 17)
+    xb, zb, pb, px = v.index("XB"), v.index("ZB"), v.index("PB"), v.index("PX")
+    cg = np.array([v.p("P_CGX"), v.p("P_CGY"), v.p("P_CGZ")])
+    preload = np.array([v.p("P_MF0"), v.p("P_MF1"), v.p("P_MF2")])
+    gen = np.empty(6)
+    arrays = v.data.arrays
+    pos, km, cm = (arrays[v.index("AR_MPOS")], arrays[v.index("AR_MK")],
+                   arrays[v.index("AR_MC")])
+    for n in range(len(q)):
+        qn = q[n]
+        vn = vq[n]
+        e[n] += mount_forces(np.ascontiguousarray(qn[px:px + 6]),
+                             np.ascontiguousarray(vn[px:px + 6]), qn[xb], qn[zb], qn[pb],
+                             vn[xb], vn[zb], vn[pb], cg, pos, km, cm, preload, gen,
+                             v.p("P_MS_GAP"), v.p("P_MS_K"))[4]
+    return e
+
+
 #: The powertrain mounts' declaration (:mod:`dctval.model.declare`).
 SUBSYSTEM = Subsystem(
     "mounts", "the powertrain on three mounts with end stops (eqs. 6–12, 19–23)",
@@ -227,4 +255,4 @@ SUBSYSTEM = Subsystem(
     arrays=(Array("AR_MPOS", "mount positions [m]"), Array("AR_MK", "mount stiffness [N/m]"),
             Array("AR_MC", "mount damping [N·s/m]"),
             Array("AR_PTINV", "inverse inertia tensor of the powertrain [1/(kg·m²)]")),
-    derive=_derive, signals=_signals)
+    derive=_derive, signals=_signals, kinetic=_kinetic, potential=_potential)

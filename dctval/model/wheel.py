@@ -108,6 +108,18 @@ def _signals(v) -> list:
     ]
 
 
+def _potential(v) -> np.ndarray:
+    """Half shafts through the lash ½ k (θ ∓ lash/2)² and the input shafts ½ k θ²."""
+    e = np.zeros(v.states.shape[0])
+    for wheel in ("W0", "W1"):
+        twist = np.array([backlash_twist(x, v.p("P_HS_LASH"))
+                          for x in v.th("DF") - v.th(wheel)])
+        e += 0.5 * v.p("P_HS_K") * twist**2
+    e += 0.5 * v.p("P_KS1") * (v.th("C1") - v.th("G1")) ** 2
+    e += 0.5 * v.p("P_KS2") * (v.th("C2") - v.th("G2")) ** 2
+    return e
+
+
 #: The driveline's declaration (:mod:`dctval.model.declare`): input shafts, half shafts with
 #: the lash, wheels and their traction.
 SUBSYSTEM = Subsystem(
@@ -127,4 +139,4 @@ SUBSYSTEM = Subsystem(
         Output("A_TRAC", "N", "traction force per wheel", size=4),
         Output("A_SLIP", "1", "transient slip per wheel", size=4),
     ),
-    derive=_derive, signals=_signals)
+    derive=_derive, signals=_signals, potential=_potential)

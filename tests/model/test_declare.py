@@ -159,3 +159,12 @@ def test_packing_refuses_an_unwritten_or_undeclared_slot():
     with pytest.raises(ValueError, match="does not declare"):
         pack_parameters(generate(layout.SUBSYSTEMS + (rogue,), layout.FIXED), layout.FIXED,
                         params, sc.surface_params, road)
+
+
+def test_every_energy_integral_is_an_input_or_dissipated_and_stored_energy_is_declared():
+    from dctval.model import energy
+
+    assert sorted(energy.DISSIPATED + energy.INPUTS) == list(range(layout.E0, layout.D0))
+    assert len(layout.ENERGY_NAMES) == layout.D0 - layout.E0
+    storing = {s.name for s in layout.SUBSYSTEMS if s.potential is not None}
+    assert {"dmf", "gears", "driveline", "body", "suspension", "mounts"} <= storing
