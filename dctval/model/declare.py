@@ -40,7 +40,8 @@ KINDS = ("input", "dissipated")
 class State:
     """A state (block) of ``y``: constant ``name`` is its first index, ``size`` entries.
 
-    ``discrete`` states have zero derivative and change between integrator steps only.
+    ``discrete`` states have zero derivative and change between integrator steps only;
+    ``initial`` is their value before the run.
     """
 
     name: str
@@ -48,6 +49,8 @@ class State:
     description: str
     size: int = 1
     discrete: bool = False
+    #: value before the run (each entry of the block)
+    initial: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import fields, replace
+from dataclasses import fields, is_dataclass, replace
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import Any, get_type_hints
 
 from dctval.core.errors import InputError
 from dctval.core.tomlfile import read_toml
@@ -21,33 +21,23 @@ from dctval.model.params import (
     BodyParams,
     ClutchParams,
     DMFParams,
-    DrivelineParams,
-    DriverParams,
     EngineParams,
     GearParams,
     MeshParams,
-    MountParams,
-    NumericsParams,
     ShiftParams,
-    SuspensionParams,
-    TyreParams,
     VehicleParams,
 )
 
-_TABLES: dict[str, type] = {
-    "engine": EngineParams,
-    "dmf": DMFParams,
-    "clutch": ClutchParams,
-    "gears": GearParams,
-    "driveline": DrivelineParams,
-    "mounts": MountParams,
-    "body": BodyParams,
-    "suspension": SuspensionParams,
-    "tyre": TyreParams,
-    "driver": DriverParams,
-    "shift": ShiftParams,
-    "numerics": NumericsParams,
-}
+
+def _tables() -> dict[str, type]:
+    """The preset's tables: every dataclass-typed field of :class:`VehicleParams` (a new
+    subsystem's table is its field there, nothing to register here)."""
+    hints = get_type_hints(VehicleParams)
+    return {f.name: hints[f.name] for f in fields(VehicleParams)
+            if isinstance(hints[f.name], type) and is_dataclass(hints[f.name])}
+
+
+_TABLES: dict[str, type] = _tables()
 _MESHES = ("first", "second", "third", "final1", "final2")
 
 

@@ -77,6 +77,7 @@ from dctval.model.layout import (
     F2,
     G1,
     G2,
+    LAYOUT,
     M_LOCK_C1,
     M_LOCK_C2,
     MAX_SHIFTS,
@@ -116,6 +117,7 @@ from dctval.model.layout import (
     P_TCLAMP,
     TH,
 )
+from dctval.model.shift_decl import SUBSYSTEM as SHIFT
 
 # shift phases (y[D_PHASE])
 PH_NONE = 0
@@ -433,22 +435,8 @@ def shift_events(ms: np.ndarray) -> list[dict]:
 
 
 def initial_shift_states(y: np.ndarray) -> None:
-    """1st gear engaged on shaft 1, 2nd pre-selected on shaft 2, no shift under way."""
-    y[D_GEAR] = 1.0
-    y[D_TARGET] = 0.0
-    y[D_PHASE] = PH_NONE
-    y[D_TPHASE] = 0.0
-    y[D_SEL1] = 1.0
-    y[D_SEL2] = 2.0
-    y[D_SYNC1] = 0.0
-    y[D_SYNC2] = 0.0
-    y[D_OFF1] = 0.0
-    y[D_OFF2] = 0.0
-    y[D_WSTART] = 0.0
-    y[D_TON] = 0.0
-    y[D_TEND] = -1e9
-    y[D_NSHIFT] = 0.0
-    y[D_AENG] = 0.0
-    y[D_WPREV] = 0.0
-    y[D_TPREV] = 0.0
-    y[D_VREF] = 0.0
+    """1st gear engaged on shaft 1, 2nd pre-selected on shaft 2, no shift under way: the
+    declared initial values of the shift's discrete states (:mod:`dctval.model.shift_decl`)."""
+    for st in SHIFT.states:
+        first = LAYOUT[st.name]
+        y[first:first + st.size] = st.initial

@@ -35,8 +35,8 @@ def _signals(v) -> list:
     ]
 
 
-def _d(name: str, unit: str, description: str) -> State:
-    return State(name, unit, description, discrete=True)
+def _d(name: str, unit: str, description: str, initial: float = 0.0) -> State:
+    return State(name, unit, description, discrete=True, initial=initial)
 
 
 #: The shift's declaration: discrete states of the TCU's state machine and the synchronisers.
@@ -44,19 +44,20 @@ SUBSYSTEM = Subsystem(
     "shift", "TCU shift strategy (schedule, pre-selection, torque and inertia phases) and the "
              "synchronisers (issue 13)",
     states=(
-        _d("D_GEAR", "1", "engaged gear (its clutch carries the torque)"),
+        _d("D_GEAR", "1", "engaged gear (its clutch carries the torque)", 1.0),
         _d("D_TARGET", "1", "target gear of the shift under way (0: none)"),
         _d("D_PHASE", "1", "shift phase (dctval.model.shift PH_*)"),
         _d("D_TPHASE", "s", "start of the current phase"),
-        _d("D_SEL1", "1", "gear selected on input shaft 1 (odd gears; 0: synchronising)"),
-        _d("D_SEL2", "1", "gear selected on input shaft 2 (even gears; 0: synchronising)"),
+        _d("D_SEL1", "1", "gear selected on input shaft 1 (odd gears; 0: synchronising)", 1.0),
+        _d("D_SEL2", "1", "gear selected on input shaft 2 (even gears; 0: synchronising)",
+           2.0),
         _d("D_SYNC1", "1", "gear the synchroniser of shaft 1 is bringing in (0: none)"),
         _d("D_SYNC2", "1", "the same on shaft 2"),
         _d("D_OFF1", "m", "mesh deflection offset of the gear engaged on shaft 1"),
         _d("D_OFF2", "m", "the same on shaft 2"),
         _d("D_WSTART", "rad/s", "engine speed at the start of the inertia phase"),
         _d("D_TON", "N·m", "on-coming clutch torque at the end of its slipping phase"),
-        _d("D_TEND", "s", "end of the last shift (−1e9 before)"),
+        _d("D_TEND", "s", "end of the last shift (−1e9 before)", -1e9),
         _d("D_NSHIFT", "1", "number of shifts completed"),
         _d("D_AENG", "rad/s²", "the TCU's engine-speed gradient estimate (20 ms low-pass)"),
         _d("D_WPREV", "rad/s", "engine speed at the previous step"),
