@@ -42,6 +42,8 @@ def _signals(v) -> list:
         ("accelerator_pedal", v.aux("A_PEDAL"), "1"),
         ("brake", bcap / brake_max if brake_max > 0 else bcap * 0, "1"),
         ("engine_speed_target", v.aux("A_WTARGET"), "rad/s"),
+        ("brake_torque_f", v.aux("A_TB") + v.aux("A_TB", 1), "N·m"),
+        ("brake_torque_r", v.aux("A_TB", 2) + v.aux("A_TB", 3), "N·m"),
     ]
 
 

@@ -60,12 +60,15 @@ class Param:
     ``source`` is a path into :class:`~dctval.model.params.VehicleParams`
     (``"clutch.mu_kinetic"``, ``"driveline.input_shaft_stiffness[1]"``); ``None`` means the
     subsystem's ``derive`` function writes it (derived quantities, scenario inputs).
+    ``linearised`` is the value the slot takes for the Jacobian (modal analysis, RK4's
+    stability check) when the law has no linear part about the rest state (``None``: kept).
     """
 
     name: str
     unit: str
     source: str | None = None
     description: str = ""
+    linearised: float | None = None
 
 
 @dataclass(frozen=True)

@@ -90,7 +90,7 @@ SUBSYSTEM = Subsystem(
         Param("P_DMF_PHI1", "rad", "dmf.stage_angles[0]"),
         Param("P_DMF_PHI2", "rad", "dmf.stage_angles[1]"),
         Param("P_DMF_C", "N·m·s/rad", "dmf.damping"),
-        Param("P_DMF_TH", "N·m", "dmf.hysteresis_torque"),
+        Param("P_DMF_TH", "N·m", "dmf.hysteresis_torque", linearised=0.0),   # friction sliding
         Param("P_DMF_WH", "rad/s", "dmf.hysteresis_speed"),
     ),
     signals=_signals,

@@ -168,4 +168,5 @@ SUBSYSTEM = Subsystem(
                    "work of the time-varying mesh stiffness ½ k̇ δ²"),),
     arrays=(Array("AR_MESH", "mesh rows: r_p, r_w [m], z [1], γ [rad], k̄ [N/m], c [N·s/m]"),
             Array("AR_MESHCOEF", "mesh stiffness harmonics [N/m] per row")),
-    derive=_derive, potential=_potential)
+    derive=_derive, potential=_potential,
+    signals=lambda v: [("mesh1_force", v.aux("A_MESH1"), "N")])

@@ -108,6 +108,9 @@ M_DIR_B = LAYOUT["M_DIR_B0"]
 #: the stick–slip table (rows: :data:`dctval.model.declare.EL_MASTER` … columns)
 ELEMENTS = LAYOUT.elements
 ENERGY_NAMES = tuple(e.label for e in LAYOUT.energies())
+#: (slot, value) of every parameter the Jacobian takes at another value (Param.linearised)
+LINEARISED = tuple((LAYOUT[q.name], q.linearised) for _, q in LAYOUT.params()
+                   if q.linearised is not None)
 
 # float mode state
 MS_TLOCK = 0        # time of the first clutch-1 lock-up [s] (1e9 before)

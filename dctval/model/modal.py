@@ -18,13 +18,12 @@ from __future__ import annotations
 import numpy as np
 
 from dctval.model.layout import (
+    LINEARISED,
     M_LOCK_B,
     M_LOCK_C1,
     MS_TLOCK,
-    P_DMF_TH,
     P_E_KI,
     P_E_KP,
-    P_HS_LASH,
     P_STATIC,
 )
 from dctval.model.linear import dominant_dof, jacobian
@@ -53,10 +52,10 @@ def linearise(params=None, *, surface: str = "dry-asphalt", eps: float = 1e-6):
     p[P_STATIC] = 1.0
     p[P_E_KP] = 0.0
     p[P_E_KI] = 0.0
-    # loaded operating point: the driveline's lash closed, the DMF's Coulomb friction sliding
-    # (neither has a linear part about the rest state)
-    p[P_HS_LASH] = 0.0
-    p[P_DMF_TH] = 0.0
+    # loaded operating point: the declared linearisation values (the driveline's lash closed,
+    # the DMF's Coulomb friction sliding: neither has a linear part about the rest state)
+    for slot, value in LINEARISED:
+        p[slot] = value
     mode[M_LOCK_C1] = 1
     for i in range(4):
         mode[M_LOCK_B + i] = 0

@@ -306,7 +306,8 @@ def _derive(ctx) -> dict:
 
 
 def _signals(v) -> list:
-    return [("road_height_f", v.aux("A_ROAD"), "m"), ("road_height_r", v.aux("A_ROAD", 2), "m")]
+    return [("road_height_f", v.aux("A_ROAD"), "m"), ("road_height_r", v.aux("A_ROAD", 2), "m"),
+            ("road_grade_f", v.aux("A_GRADE"), "1")]
 
 
 #: The road's declaration (:mod:`dctval.model.declare`): the profile under the wheels.

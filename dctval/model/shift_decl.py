@@ -32,6 +32,8 @@ def _signals(v) -> list:
         ("shaft2_gear", v.y("D_SEL2"), "1"),
         ("synchroniser_torque_1", v.aux("A_SYNC1"), "N·m"),
         ("synchroniser_torque_2", v.aux("A_SYNC1", 1), "N·m"),
+        # the TCU's vehicle speed (output speed, 50 ms low-pass) the schedule compares
+        ("shift_vehicle_speed", v.aux("A_VREF"), "m/s"),
     ]
 
 

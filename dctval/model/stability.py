@@ -123,7 +123,7 @@ def stability_limit(data, y0: np.ndarray, mode: np.ndarray, ms: np.ndarray) -> S
     ``data`` is the packed :class:`~dctval.model.packing.ModelData`; ``mode``/``ms`` the run's
     initial mode flags (not modified).
     """
-    from dctval.model.layout import M_LOCK_B, M_LOCK_C1, MS_TLOCK, P_DMF_TH, P_HS_LASH
+    from dctval.model.layout import LINEARISED, M_LOCK_B, M_LOCK_C1, MS_TLOCK
     from dctval.model.linear import dominant_dof, jacobian
 
     best = None
@@ -134,10 +134,11 @@ def stability_limit(data, y0: np.ndarray, mode: np.ndarray, ms: np.ndarray) -> S
             m[M_LOCK_C1] = 1
             m[M_LOCK_B:M_LOCK_B + 4] = 0
             s[MS_TLOCK] = 0.0
-        # the lash closed (the stiffer state) and the DMF friction sliding
+        # the declared linearisation values: the lash closed (the stiffer state) and the DMF
+        # friction sliding
         pj = data.p.copy()
-        pj[P_HS_LASH] = 0.0
-        pj[P_DMF_TH] = 0.0
+        for slot, value in LINEARISED:
+            pj[slot] = value
         a, index = jacobian(data, y0, m, s, pj, 0.0)
         lam, vec = np.linalg.eig(a)
         h, k = step_limit(lam)

@@ -105,6 +105,8 @@ def _signals(v) -> list:
         ("wheel_slip_f", 0.5 * (v.aux("A_SLIP") + v.aux("A_SLIP", 1)), "1"),
         ("wheel_slip_r", 0.5 * (v.aux("A_SLIP", 2) + v.aux("A_SLIP", 3)), "1"),
         ("halfshaft_torque", v.aux("A_THS") + v.aux("A_THS", 1), "N·m"),
+        ("traction_force_f", v.aux("A_TRAC") + v.aux("A_TRAC", 1), "N"),
+        ("traction_force_r", v.aux("A_TRAC", 2) + v.aux("A_TRAC", 3), "N"),
     ]
 
 
@@ -132,7 +134,8 @@ SUBSYSTEM = Subsystem(
         Param("P_I_W", "kg·m²", "driveline.wheel_inertia"),
         Param("P_HS_K", "N·m/rad", "driveline.halfshaft_stiffness"),
         Param("P_HS_C", "N·m·s/rad", "driveline.halfshaft_damping"),
-        Param("P_HS_LASH", "rad", "driveline.backlash", "total lash, lumped in the half shaft"),
+        Param("P_HS_LASH", "rad", "driveline.backlash", "total lash, lumped in the half shaft",
+              linearised=0.0),                      # linearised with the lash closed
     ),
     outputs=(
         Output("A_THS", "N·m", "half-shaft torques left/right", size=2),

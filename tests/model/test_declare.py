@@ -168,3 +168,29 @@ def test_every_energy_integral_is_an_input_or_dissipated_and_stored_energy_is_de
     assert len(layout.ENERGY_NAMES) == layout.D0 - layout.E0
     storing = {s.name for s in layout.SUBSYSTEMS if s.potential is not None}
     assert {"dmf", "gears", "driveline", "body", "suspension", "mounts"} <= storing
+
+
+def test_every_output_reaches_the_recording_or_a_stick_slip_element():
+    from dctval.model.declare import EL_ENERGY, RecordingView, recording_signals
+    from dctval.model.simulate import simulate_states
+
+    read = set()
+
+    class Tracking(RecordingView):
+        def aux(self, name, k=0):
+            read.add(name)
+            return super().aux(name, k)
+
+    t, y, aux, data, _ = simulate_states("flat", duration=0.05)
+    view = Tracking(t, y, aux, data, load_params(), layout.LAYOUT, layout.FIXED)
+    signals = recording_signals(layout.LAYOUT, view)
+    assert len({name for name, _, _ in signals}) == len(signals)
+    by_index = {layout.LAYOUT[o.name]: o.name for _, o in layout.LAYOUT.outputs()}
+    starts = sorted(by_index)
+    for row in layout.ELEMENTS:
+        for col in (EL_TORQUE, EL_CAPACITY):
+            first = max(i for i in starts if i <= row[col])
+            read.add(by_index[first])
+        assert layout.E0 <= row[EL_ENERGY] < layout.D0
+    declared = {o.name for _, o in layout.LAYOUT.outputs()}
+    assert declared - read == set()
