@@ -102,12 +102,22 @@ class Array:
 
 @dataclass(frozen=True)
 class StickSlip:
-    """A friction element that locks and unlocks (clutch, brake): the integrator's table row.
+    """An element that slips and locks: the integrator's table row.
+
+    Two kinds share the table. A ``"friction"`` element (clutch, brake) locks when its slip
+    reverses and the torque to stay locked is within its static capacity, and unlocks when
+    that torque exceeds it; its lock and slip-direction flags are mode flags. A ``"dog"``
+    element (a synchroniser) slips on its cone friction while its shaft is in neutral bringing
+    a gear in, and locks — the dog engages, the gear's mesh takes over — when the slip
+    ω_master − i ω_slave (i: the ratio of the gear being synchronised) is within
+    ``tolerance``; it never unlocks (the shift strategy opens the gear), and its states are
+    the shift's discrete states, not mode flags.
 
     Attributes
     ----------
     name
-        Element name; its mode flags become ``M_LOCK_<NAME>`` and ``M_DIR_<NAME>``.
+        Element name; a friction element's mode flags become ``M_LOCK_<NAME>`` and
+        ``M_DIR_<NAME>``.
     master, slave
         Rotational inertia names (``"F2"``, ``"C1"``, ``"W0"`` …); ``slave=None`` for an
         element against ground (a brake): slip = ω_master.
@@ -123,6 +133,15 @@ class StickSlip:
         (brakes).
     record_lockup
         Record the first lock-up time in ``ms[MS_TLOCK]`` (the launch clutch).
+    kind
+        ``"friction"`` or ``"dog"``.
+    coupled, coupled_inertia
+        Dog: the inertia that turns with the master (the clutch disc on its input shaft) and
+        its parameter slot.
+    tolerance, selected, syncing, offset
+        Dog: the slip tolerance slot, and the discrete states of the engaged gear (0:
+        neutral), the gear being synchronised (0: none) and the mesh deflection offset set at
+        engagement.
     """
 
     name: str
@@ -135,6 +154,13 @@ class StickSlip:
     slave_inertia: str | None
     in_step: bool
     record_lockup: bool = False
+    kind: str = "friction"
+    coupled: str | None = None
+    coupled_inertia: str | None = None
+    tolerance: str | None = None
+    selected: str | None = None
+    syncing: str | None = None
+    offset: str | None = None
 
 
 @dataclass(frozen=True)
@@ -191,7 +217,11 @@ class Layout:
 _NAME = re.compile(r"^[A-Z][A-Z0-9_]*$")
 #: columns of a row of the stick–slip table
 (EL_MASTER, EL_SLAVE, EL_LOCK, EL_DIR, EL_TORQUE, EL_CAPACITY, EL_ENERGY, EL_I_MASTER,
- EL_I_SLAVE, EL_IN_STEP, EL_RECORD_LOCKUP) = range(11)
+ EL_I_SLAVE, EL_IN_STEP, EL_RECORD_LOCKUP, EL_KIND, EL_COUPLED, EL_I_COUPLED, EL_TOLERANCE,
+ EL_SELECTED, EL_SYNCING, EL_OFFSET) = range(18)
+#: values of the EL_KIND column
+KIND_FRICTION, KIND_DOG = 0, 1
+_KINDS = {"friction": KIND_FRICTION, "dog": KIND_DOG}
 _REF = re.compile(r"^([A-Z][A-Z0-9_]*)(?:\[(\d+)\])?$")
 
 
@@ -246,13 +276,15 @@ def generate(subsystems: tuple[Subsystem, ...], fixed: Mapping[str, int] | None 
                 n += getattr(item, "size", 1)
         constants[counter] = n
     elements = [(sub, el) for sub in subsystems for el in sub.elements]
-    n_el = len(elements)
+    n_fr = sum(el.kind == "friction" for _, el in elements)
     table = []
-    for k, (sub, el) in enumerate(elements):
-        put(f"M_LOCK_{el.name.upper()}", k, sub)
-        put(f"M_DIR_{el.name.upper()}", n_el + k, sub)
+    k = 0
+    for sub, el in elements:
+        if el.kind not in _KINDS:
+            raise ValueError(f"{sub.name}: element {el.name} has kind {el.kind!r}, not one of "
+                             f"{tuple(_KINDS)}")
         row = []
-        for ref in (el.master, el.slave):
+        for ref in (el.master, el.slave, el.coupled):
             if ref is None:
                 row.append(-1)
             elif ref in fixed:
@@ -260,8 +292,15 @@ def generate(subsystems: tuple[Subsystem, ...], fixed: Mapping[str, int] | None 
             else:
                 raise ValueError(f"{sub.name}: element {el.name} names inertia {ref!r}, "
                                  "not one of the topology's")
-        row += [k, n_el + k]
-        for ref in (el.torque, el.capacity, el.energy, el.master_inertia, el.slave_inertia):
+        if el.kind == "friction":
+            put(f"M_LOCK_{el.name.upper()}", k, sub)
+            put(f"M_DIR_{el.name.upper()}", n_fr + k, sub)
+            row += [k, n_fr + k]
+            k += 1
+        else:
+            row += [-1, -1]
+        for ref in (el.torque, el.capacity, el.energy, el.master_inertia, el.slave_inertia,
+                    el.coupled_inertia, el.tolerance, el.selected, el.syncing, el.offset):
             m = None if ref is None else _REF.match(ref)
             if ref is None:
                 row.append(-1)
@@ -270,10 +309,14 @@ def generate(subsystems: tuple[Subsystem, ...], fixed: Mapping[str, int] | None 
                                  "declaration declares")
             else:
                 row.append(constants[m.group(1)] + int(m.group(2) or 0))
-        row += [int(el.in_step), int(el.record_lockup)]
-        table.append(tuple(row))
-    constants.update({"NY": ny, "E0": constants_e0, "D0": constants_d0, "NMODE": 2 * n_el,
-                      "N_ELEMENTS": n_el})
+        row += [int(el.in_step), int(el.record_lockup), _KINDS[el.kind]]
+        # columns in EL_* order
+        master, slave, coupled, lock, dire, torque, cap, energy, i_m, i_s, i_c, tol, sel, syn, \
+            off, in_step, rec, kind = row
+        table.append((master, slave, lock, dire, torque, cap, energy, i_m, i_s, in_step, rec,
+                      kind, coupled, i_c, tol, sel, syn, off))
+    constants.update({"NY": ny, "E0": constants_e0, "D0": constants_d0, "NMODE": 2 * n_fr,
+                      "N_ELEMENTS": len(table)})
     return Layout(tuple(subsystems), constants, owner, tuple(table))
 
 

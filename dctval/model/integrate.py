@@ -37,22 +37,32 @@ from numba import njit
 from dctval.model.assembly import rhs
 from dctval.model.declare import (
     EL_CAPACITY,
+    EL_COUPLED,
     EL_DIR,
     EL_ENERGY,
+    EL_I_COUPLED,
     EL_I_MASTER,
     EL_I_SLAVE,
     EL_IN_STEP,
+    EL_KIND,
     EL_LOCK,
     EL_MASTER,
+    EL_OFFSET,
     EL_RECORD_LOCKUP,
+    EL_SELECTED,
     EL_SLAVE,
+    EL_SYNCING,
+    EL_TOLERANCE,
     EL_TORQUE,
+    KIND_DOG,
+    KIND_FRICTION,
 )
 from dctval.model.layout import (
     A_BCAP,
     A_CAP1,
     A_TC1,
     A_TOTHER,
+    AR_MESH,
     C1,
     ELEMENTS,
     F2,
@@ -60,14 +70,18 @@ from dctval.model.layout import (
     M_DIR_C1,
     M_LOCK_B,
     M_LOCK_C1,
+    MESH_ROW_OF_GEAR,
+    MESH_RP,
+    MESH_RW,
     MS_FAIL,
     MS_TLOCK,
     N_ELEMENTS,
     NAUX,
     NY,
     OM,
+    TH,
 )
-from dctval.model.shift import shift_update
+from dctval.model.shift import gear_ratio, shift_update
 
 
 @njit(cache=True)
@@ -89,6 +103,8 @@ def unlock_check(aux: np.ndarray, mode: np.ndarray) -> bool:
     changed = False
     for k in range(N_ELEMENTS):
         el = ELEMENTS[k]
+        if el[EL_KIND] != KIND_FRICTION:
+            continue
         torque = aux[el[EL_TORQUE]]
         if mode[el[EL_LOCK]] == 1 and abs(torque) > aux[el[EL_CAPACITY]]:
             mode[el[EL_LOCK]] = 0
@@ -144,6 +160,41 @@ def try_lock(k: int, t: float, y: np.ndarray, mode: np.ndarray, ms: np.ndarray,
 
 
 @njit(cache=True)
+def engage_dog(k: int, y: np.ndarray, p: np.ndarray, mesh: np.ndarray) -> bool:
+    """Engage dog element ``k`` (a synchroniser) if its slip is within its tolerance.
+
+    While its shaft is in neutral synchronising a gear, the slip is ω_input − i ω_output (i:
+    that gear's ratio, :func:`~dctval.model.shift.gear_ratio`); within the tolerance the dog
+    engages: the input shaft and its clutch disc take the exact ratio speed (their kinetic
+    energy change is booked in the element's energy integral), the mesh deflection offset is
+    set so the gear's mesh starts unloaded, and the gear becomes the shaft's engaged gear.
+    Returns whether it engaged.
+    """
+    el = ELEMENTS[k]
+    if y[el[EL_SELECTED]] >= 0.5 or int(y[el[EL_SYNCING]]) < 1:
+        return False
+    ig = el[EL_MASTER]
+    io = el[EL_SLAVE]
+    slip = y[OM + ig] - gear_ratio(int(y[el[EL_SYNCING]]), mesh) * y[OM + io]
+    if abs(slip) >= p[el[EL_TOLERANCE]]:
+        return False
+    gear = int(y[el[EL_SYNCING]])
+    ic = el[EL_COUPLED]
+    i_c = p[el[EL_I_COUPLED]]
+    i_g = p[el[EL_I_MASTER]]
+    w_new = gear_ratio(gear, mesh) * y[OM + io]
+    y[el[EL_ENERGY]] += 0.5 * i_c * (y[OM + ic] ** 2 - w_new**2) + 0.5 * i_g * (y[OM + ig] ** 2
+                                                                                - w_new**2)
+    y[OM + ic] = w_new
+    y[OM + ig] = w_new
+    row = MESH_ROW_OF_GEAR[gear]
+    y[el[EL_OFFSET]] = mesh[row, MESH_RP] * y[TH + ig] - mesh[row, MESH_RW] * y[TH + io]
+    y[el[EL_SELECTED]] = gear
+    y[el[EL_SYNCING]] = 0.0
+    return True
+
+
+@njit(cache=True)
 def rk4_step(t: float, y: np.ndarray, h: float, k1: np.ndarray, mode: np.ndarray,
              ms: np.ndarray, p: np.ndarray, ar: tuple, k2: np.ndarray, k3: np.ndarray,
              k4: np.ndarray, tmp: np.ndarray, aux: np.ndarray) -> None:
@@ -170,8 +221,13 @@ def lock_check(t: float, y: np.ndarray, mode: np.ndarray, ms: np.ndarray, p: np.
     ``work`` (NY) and ``aux`` (NAUX) are scratch arrays. Returns whether a mode changed.
     """
     changed = False
+    mesh = ar[AR_MESH]
     for k in range(N_ELEMENTS):
         el = ELEMENTS[k]
+        if el[EL_KIND] == KIND_DOG:
+            if engage_dog(k, y, p, mesh):
+                changed = True
+            continue
         if mode[el[EL_LOCK]] == 1:
             continue
         new_dir = _sign(element_slip(k, y))

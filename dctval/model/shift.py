@@ -16,7 +16,9 @@ right-hand side is smooth inside a step) and applied inside it (:func:`shift_con
   the top gear). Changing it opens that shaft's gear (no mesh), and the synchroniser's cone
   friction ``synchro_torque`` (a tanh of the slip over 2 × ``synchro_tolerance``) brings the
   shaft to the new gear's speed; below ``synchro_tolerance`` the dog engages (the residual
-  speed is set to the exact ratio, its kinetic energy booked as synchroniser work).
+  speed is set to the exact ratio, its kinetic energy booked as synchroniser work): the two
+  synchronisers are ``"dog"`` stick–slip elements (:mod:`dctval.model.shift_decl`) that the
+  integrator's lock loop engages (:func:`dctval.model.integrate.engage_dog`).
 * **upshift**: *torque phase* (``torque_phase_time``): the off-going clutch's capacity drops to
   ``torque_reserve`` × the engine torque and ramps to 0 while the on-coming's ramps from 0 to the
   engine torque — the on-coming clutch takes the engine torque less the torque that accelerates
@@ -52,13 +54,9 @@ from dctval.model.layout import (
     AR_GEAR,
     AR_MESH,
     AR_SCHED,
-    C1,
-    C2,
     D_AENG,
     D_GEAR,
     D_NSHIFT,
-    D_OFF1,
-    D_OFF2,
     D_PHASE,
     D_SEL1,
     D_SEL2,
@@ -73,7 +71,6 @@ from dctval.model.layout import (
     D_WPREV,
     D_WSTART,
     DF,
-    E_SYNC,
     F2,
     G1,
     G2,
@@ -94,12 +91,8 @@ from dctval.model.layout import (
     P_CL_MUK,
     P_CL_REFF,
     P_CL_Z,
-    P_I_C1,
-    P_I_C2,
     P_I_F1,
     P_I_F2,
-    P_I_G1,
-    P_I_G2,
     P_R,
     P_REPLAY,
     P_RP_GEAR,
@@ -115,7 +108,6 @@ from dctval.model.layout import (
     P_SH_TIP,
     P_SH_TTP,
     P_TCLAMP,
-    TH,
 )
 from dctval.model.shift_decl import SUBSYSTEM as SHIFT
 
@@ -288,30 +280,6 @@ def desired_gear(t: float, gear: int, v: float, pedal: float, p: np.ndarray,
 
 
 @njit(cache=True)
-def _engage(shaft: int, y: np.ndarray, p: np.ndarray, mesh: np.ndarray) -> None:
-    """The synchroniser's dog engages: exact ratio speed, mesh offset for zero deflection."""
-    gear = int(y[D_SYNC1] if shaft == 1 else y[D_SYNC2])
-    ic, ig, io = (C1, G1, O1) if shaft == 1 else (C2, G2, O2)
-    i_c = p[P_I_C1] if shaft == 1 else p[P_I_C2]
-    i_g = p[P_I_G1] if shaft == 1 else p[P_I_G2]
-    w_new = gear_ratio(gear, mesh) * y[OM + io]
-    y[E_SYNC] += 0.5 * i_c * (y[OM + ic] ** 2 - w_new**2) + 0.5 * i_g * (y[OM + ig] ** 2
-                                                                         - w_new**2)
-    y[OM + ic] = w_new
-    y[OM + ig] = w_new
-    row = MESH_ROW_OF_GEAR[gear]
-    off = mesh[row, MESH_RP] * y[TH + ig] - mesh[row, MESH_RW] * y[TH + io]
-    if shaft == 1:
-        y[D_OFF1] = off
-        y[D_SEL1] = gear
-        y[D_SYNC1] = 0.0
-    else:
-        y[D_OFF2] = off
-        y[D_SEL2] = gear
-        y[D_SYNC2] = 0.0
-
-
-@njit(cache=True)
 def _select(shaft: int, gear: int, y: np.ndarray) -> None:
     """Open the shaft's gear and let its synchroniser bring ``gear`` in (if not already)."""
     sel_i = D_SEL1 if shaft == 1 else D_SEL2
@@ -328,8 +296,9 @@ def shift_update(t: float, y: np.ndarray, mode: np.ndarray, ms: np.ndarray, p: n
     """Advance the shift strategy's state machine between steps (numba kernel).
 
     ``aux`` holds the auxiliary signals of the latest right-hand side evaluation (pedal,
-    clutch commands). Changes the discrete states ``y[D_*]`` (and, when a synchroniser
-    engages, that shaft's speeds and the synchroniser work) and records events in ``ms``.
+    clutch commands). Changes the discrete states ``y[D_*]`` and records events in ``ms``.
+    The synchronisers' dogs engage just before, in the integrator's stick–slip loop
+    (:func:`dctval.model.integrate.engage_dog`: they are declared ``"dog"`` elements).
     """
     mesh = ar[AR_MESH]
     # the TCU's engine-speed gradient: a 20 ms low-pass of the difference quotient (below the
@@ -341,14 +310,6 @@ def shift_update(t: float, y: np.ndarray, mode: np.ndarray, ms: np.ndarray, p: n
         y[D_VREF] += (y[OM + DF] * p[P_R] - y[D_VREF]) * min(dt / OUTPUT_SPEED_TIME, 1.0)
     y[D_WPREV] = y[OM + F2]
     y[D_TPREV] = t
-    for shaft in (1, 2):
-        sel = y[D_SEL1] if shaft == 1 else y[D_SEL2]
-        sync = int(y[D_SYNC1] if shaft == 1 else y[D_SYNC2])
-        if sel < 0.5 and sync > 0:
-            ig, io = (G1, O1) if shaft == 1 else (G2, O2)
-            slip = y[OM + ig] - gear_ratio(sync, mesh) * y[OM + io]
-            if abs(slip) < p[P_SH_STOL]:
-                _engage(shaft, y, p, mesh)
     phase = int(y[D_PHASE])
     gear = int(y[D_GEAR])
     elapsed = t - y[D_TPHASE]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dctval.model.declare import Array, Energy, Output, Param, State, Subsystem
+from dctval.model.declare import Array, Energy, Output, Param, State, StickSlip, Subsystem
 
 
 def _derive(ctx) -> dict:
@@ -90,4 +90,9 @@ SUBSYSTEM = Subsystem(
                               "[m/s]"),
             Array("AR_GEAR", "replayed gear: times [s], gears [1] (one row of (0, 1) when "
                              "not replayed)")),
+    elements=tuple(
+        StickSlip(f"S{j}", f"G{j}", f"O{j}", f"A_SYNC1[{j - 1}]", "P_SH_SYNC", "E_SYNC",
+                  f"P_I_G{j}", None, in_step=False, kind="dog", coupled=f"C{j}",
+                  coupled_inertia=f"P_I_C{j}", tolerance="P_SH_STOL", selected=f"D_SEL{j}",
+                  syncing=f"D_SYNC{j}", offset=f"D_OFF{j}") for j in (1, 2)),
     derive=_derive, signals=_signals)

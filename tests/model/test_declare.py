@@ -8,8 +8,12 @@ import pytest
 from dctval.model import layout
 from dctval.model.declare import (
     EL_CAPACITY,
+    EL_KIND,
     EL_LOCK,
+    EL_SELECTED,
     EL_TORQUE,
+    KIND_DOG,
+    KIND_FRICTION,
     Energy,
     Output,
     Param,
@@ -90,7 +94,12 @@ def test_every_output_has_a_unit_and_a_description_and_the_signals_are_named():
 
 def test_stick_slip_table_names_its_flags_outputs_and_inertias():
     rows = layout.ELEMENTS
-    assert len(rows) == 6 and layout.NMODE == 12
+    # two clutches and four brakes (friction, with mode flags), two synchronisers (dogs)
+    assert len(rows) == 8 and layout.NMODE == 12
+    assert [r[EL_KIND] for r in rows] == [KIND_FRICTION] * 6 + [KIND_DOG] * 2
+    for j, row in zip((1, 2), rows[6:]):
+        assert row[EL_LOCK] == -1 and row[EL_SELECTED] == getattr(layout, f"D_SEL{j}")
+        assert row[EL_TORQUE] == layout.A_SYNC1 + j - 1
     assert rows[0][EL_LOCK] == layout.M_LOCK_C1 and rows[1][EL_LOCK] == layout.M_LOCK_C2
     assert rows[0][EL_TORQUE] == layout.A_TC1 and rows[0][EL_CAPACITY] == layout.A_CAP1
     for i in range(4):
