@@ -10,7 +10,9 @@ Public entry points (imported lazily, so ``import dctval.model`` does not compil
 Subsystems: :mod:`~dctval.model.engine`, :mod:`~dctval.model.dmf`, :mod:`~dctval.model.clutch`,
 :mod:`~dctval.model.gears`, :mod:`~dctval.model.mounts`, :mod:`~dctval.model.body`,
 :mod:`~dctval.model.tire`, :mod:`~dctval.model.wheel`, :mod:`~dctval.model.road`,
-:mod:`~dctval.model.surfaces`; coupling in :mod:`~dctval.model.assembly`, integration in
+:mod:`~dctval.model.surfaces`, each declaring its states, parameter slots, outputs, energy
+terms and stick–slip elements (:mod:`~dctval.model.declare`; the layout generated from them in
+:mod:`~dctval.model.layout`); coupling in :mod:`~dctval.model.assembly`, integration in
 :mod:`~dctval.model.integrate`, energy bookkeeping in :mod:`~dctval.model.energy`.
 """
 

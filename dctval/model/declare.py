@@ -20,8 +20,9 @@ Numbering (deterministic, in declaration order):
   state — so the energy integrals (``E0`` …) and the discrete states (``D0`` … ``NY``) are
   contiguous blocks;
 * parameters ``P_*`` (``NP``), outputs ``A_*`` (``NAUX``), arrays ``AR_*``: declaration order;
-* stick–slip elements: element k has its lock flag at ``k`` and its slip-direction flag at
-  ``n + k`` of the mode array (n elements, ``NMODE = 2 n``).
+* stick–slip elements: one row each of the integrator's table, in declaration order; friction
+  element k has its lock flag at ``k`` and its slip-direction flag at ``n + k`` of the mode
+  array (n friction elements, ``NMODE = 2 n``); dog elements (synchronisers) have no flags.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-KINDS = ("input", "dissipated")
+ENERGY_KINDS = ("input", "dissipated")
 
 
 @dataclass(frozen=True)
@@ -256,9 +257,9 @@ def generate(subsystems: tuple[Subsystem, ...], fixed: Mapping[str, int] | None 
     constants_e0 = n
     for sub in subsystems:
         for en in sub.energy:
-            if en.kind not in KINDS:
+            if en.kind not in ENERGY_KINDS:
                 raise ValueError(f"{sub.name}: energy {en.name} has kind {en.kind!r}, "
-                                 f"not one of {KINDS}")
+                                 f"not one of {ENERGY_KINDS}")
             put(en.name, n, sub)
             n += 1
     constants_d0 = n

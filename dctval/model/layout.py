@@ -101,6 +101,8 @@ FIXED = {**{name: k for k, name in enumerate(
     "XB": XB, "ZB": ZB, "PB": PB, "PX": PX, "PY": PY, "PZ": PZ, "PRX": PRX, "PRY": PRY,
     "PRZ": PRZ, "WX": WX, "WZ": WZ}
 LAYOUT = generate(SUBSYSTEMS, FIXED)
+# every generated index becomes a module global (P_CL_MUK, A_TC1, D_GEAR, NP …): the names a
+# kernel imports from here; their numbers are listed by ``LAYOUT.constants``
 globals().update(LAYOUT.constants)
 #: first brake's lock and direction flags (brake i: + i)
 M_LOCK_B = LAYOUT["M_LOCK_B0"]

@@ -150,6 +150,9 @@ def test_a_toy_declaration_gets_new_slots_without_editing_layout():
     (Subsystem("el", "", elements=(StickSlip("X", "NOPE", None, "A_TC1", "A_CAP1",
                                              "E_CLUTCH1", "P_I_F2", None, in_step=False),)),
      "inertia"),
+    (Subsystem("kind2", "", elements=(StickSlip("Y", "F2", "C1", "A_TC1", "A_CAP1", "E_CLUTCH1",
+                                                "P_I_F2", "P_I_C1", in_step=False,
+                                                kind="viscous"),)), "kind"),
 ])
 def test_generation_refuses_collisions_and_bad_declarations(bad, message):
     with pytest.raises(ValueError, match=message):
