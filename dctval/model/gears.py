@@ -37,6 +37,8 @@ import math
 import numpy as np
 from numba import njit
 
+from dctval.model.declare import Array, Energy, Output, Param, Subsystem
+
 
 def mesh_stiffness_coefficients(k_single: float, contact_ratio: float,
                                 harmonics: int) -> tuple[float, np.ndarray]:
@@ -92,3 +94,79 @@ def mesh_stiffness(theta1: float, teeth: float, gamma: float, k_mean: float,
 def mesh_damping(k_mean: float, m1: float, m2: float, zeta: float) -> float:
     """Mesh damping c₁₂ [N·s/m] of eq. 5 from k̄ [N/m], equivalent masses [kg] and ζ [1]."""
     return 2.0 * zeta * math.sqrt(k_mean * m1 * m2 / (m1 + m2))
+
+
+#: row of ``AR_MESH`` of each speed gear (index: gear 1 … 3; entry 0 unused); rows: 0 first,
+#: 1 second, 2 final drive 1, 3 final drive 2, 4 third
+MESH_ROW_OF_GEAR = (0, 0, 1, 4)
+#: columns of the ``AR_MESH`` rows
+MESH_RP, MESH_RW, MESH_Z, MESH_GAMMA, MESH_K, MESH_C = range(6)
+#: (pinion, wheel) inertias of the rows of ``AR_MESH``: 1st, 2nd, final drive 1, final drive 2,
+#: 3rd (the rows of the gears: :data:`dctval.model.layout.MESH_ROW_OF_GEAR`)
+MESH_PAIRS = (("G1", "O1"), ("G2", "O2"), ("O1", "DF"), ("O2", "DF"), ("G1", "O1"))
+_MESH_INERTIA = {"G1": "P_I_G1", "G2": "P_I_G2", "O1": "P_I_O1", "O2": "P_I_O2",
+                 "DF": "P_I_DF"}
+
+
+def _derive(ctx) -> dict:
+    """Mesh rows (r_p, r_w, z, γ, k̄, c) and stiffness harmonics of every mesh (eqs. 3–5)."""
+    g = ctx.params.gears
+    meshes = (g.first, g.second, g.final1, g.final2, g.third)
+    n_h = max(m.harmonics for m in meshes)
+    mesh = np.zeros((len(meshes), 6))
+    coef = np.zeros((len(meshes), n_h))
+    for j, (m, (ip, iw)) in enumerate(zip(meshes, MESH_PAIRS)):
+        k_mean, a_l = mesh_stiffness_coefficients(m.single_tooth_stiffness, m.contact_ratio,
+                                                  m.harmonics)
+        rp, rw = m.pinion_radius, m.wheel_radius
+        m1 = ctx[_MESH_INERTIA[ip]] / rp**2
+        m2 = ctx[_MESH_INERTIA[iw]] / rw**2
+        mesh[j] = (rp, rw, m.teeth_pinion, m.phase, k_mean,
+                   mesh_damping(k_mean, m1, m2, m.damping_ratio))
+        coef[j, :m.harmonics] = a_l
+    return {"AR_MESH": mesh, "AR_MESHCOEF": coef}
+
+
+def _potential(v) -> np.ndarray:
+    """Mesh potential ½ k(θ) δ² of the gear engaged on each input shaft (none while
+    synchronising, with the offset of its engagement) and of the two final drives."""
+    n = v.states.shape[0]
+    mesh = v.data.arrays[v.index("AR_MESH")]
+    coef = v.data.arrays[v.index("AR_MESHCOEF")]
+    order = np.arange(1, coef.shape[1] + 1)
+    e = np.zeros(n)
+    slots = (("G1", "O1", v.y("D_SEL1"), v.y("D_OFF1")), ("G2", "O2", v.y("D_SEL2"),
+                                                           v.y("D_OFF2")),
+             ("O1", "DF", None, None), ("O2", "DF", None, None))
+    for j, (ip, iw, sel, off) in enumerate(slots):
+        if sel is None:
+            rows = np.full(n, j)
+            off = np.zeros(n)
+        else:
+            rows = np.array(MESH_ROW_OF_GEAR)[np.clip(sel.astype(int), 0, 3)]
+        engaged = np.ones(n, dtype=bool) if j >= 2 else sel > 0.5
+        m = mesh[rows]
+        base = m[:, MESH_Z] * v.th(ip) + m[:, MESH_GAMMA]
+        k = m[:, MESH_K] + (coef[rows] * np.cos(base[:, None] * order)).sum(axis=1)
+        delta = m[:, MESH_RP] * v.th(ip) - m[:, MESH_RW] * v.th(iw) - off
+        e += np.where(engaged, 0.5 * k * delta**2, 0.0)
+    return e
+
+
+#: The gear meshes' declaration (:mod:`dctval.model.declare`).
+SUBSYSTEM = Subsystem(
+    "gears", "gear meshes with time-varying stiffness (eqs. 3–5), shafts and differential",
+    params=(
+        Param("P_I_G1", "kg·m²", "gears.input_inertia[0]", "input shaft 1 with its pinions"),
+        Param("P_I_G2", "kg·m²", "gears.input_inertia[1]", "input shaft 2 with its pinions"),
+        Param("P_I_O1", "kg·m²", "gears.output_inertia[0]"),
+        Param("P_I_O2", "kg·m²", "gears.output_inertia[1]"),
+        Param("P_I_DF", "kg·m²", "gears.differential_inertia"),
+    ),
+    outputs=(Output("A_MESH1", "N", "mesh force of the gear engaged on input shaft 1"),),
+    energy=(Energy("E_MESH_PARAM", "mesh_parametric", "input",
+                   "work of the time-varying mesh stiffness ½ k̇ δ²"),),
+    arrays=(Array("AR_MESH", "mesh rows: r_p, r_w [m], z [1], γ [rad], k̄ [N/m], c [N·s/m]"),
+            Array("AR_MESHCOEF", "mesh stiffness harmonics [N/m] per row")),
+    derive=_derive, potential=_potential,
+    signals=lambda v: [("mesh1_force", v.aux("A_MESH1"), "N")])
