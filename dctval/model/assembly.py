@@ -86,6 +86,7 @@ from dctval.model.layout import (
     AR_PTINV,
     AR_REPLAY,
     AR_ROAD,
+    AR_TYRE_HMAX,
     C1,
     C2,
     D0,
@@ -223,6 +224,7 @@ from dctval.model.layout import (
     P_SX,
     P_SZ,
     P_TAU_D,
+    P_TYRE_HW,
     P_ZW_F,
     P_ZW_R,
     PB,
@@ -243,11 +245,9 @@ from dctval.model.layout import (
 from dctval.model.mounts import mount_forces
 from dctval.model.packing import MESH_PAIRS, ModelData, pack
 from dctval.model.resistance import rolling_resistance_force
-from dctval.model.road import road_height
+from dctval.model.road import road_height_pair
 from dctval.model.shift import shift_controls, synchro_torque
-from dctval.model.tire import (
-    radial_spring_tire,
-)
+from dctval.model.tire import radial_spring_tire_fast
 from dctval.model.wheel import backlash_twist, deflection_rate, longitudinal_force
 
 __all__ = ["MESH_PAIRS", "ModelData", "pack", "rhs"]
@@ -288,6 +288,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     road = ar[AR_ROAD]
     road_z = road[0]
     road_g = road[1]
+    road_hmax = ar[AR_TYRE_HMAX][0]
+    hmax_width = int(p[P_TYRE_HW])
     x0 = p[P_ROAD_X0]
     rdx = p[P_ROAD_DX]
     grav = p[P_G]
@@ -501,13 +503,12 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
         my_body += m_s
         xw = x_ref + wx
         zw = z_ref + wz
-        fcx, fcz, _ = radial_spring_tire(xw, zw, vwx, vwz, radius, int(p[P_NT]), p[P_KR],
-                                         p[P_CR], x0, rdx, road_z)
-        grade = road_height(xw, x0, rdx, road_g)
+        fcx, fcz, _ = radial_spring_tire_fast(xw, zw, vwx, vwz, radius, int(p[P_NT]), p[P_KR],
+                                              p[P_CR], x0, rdx, road_z, road_hmax, hmax_width)
+        h_road, grade = road_height_pair(xw, x0, rdx, road_z, road_g)
         cgr = 1.0 / math.sqrt(1.0 + grade * grade)
         sgr = grade * cgr
         f_normal = -fcx * sgr + fcz * cgr
-        h_road = road_height(xw, x0, rdx, road_z)
         r_l = (zw - h_road) * cgr
         if r_l > radius:
             r_l = radius

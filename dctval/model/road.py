@@ -119,6 +119,21 @@ def road_height_slope(x: float, x0: float, dx: float, z: np.ndarray) -> tuple[fl
     return z[i] + f * dz, dz / dx
 
 
+@njit(cache=True, inline="always")
+def road_height_pair(x: float, x0: float, dx: float, z: np.ndarray,
+                     grade: np.ndarray) -> tuple[float, float]:
+    """:func:`road_height` of ``z`` and of ``grade`` at the same ``x`` in one pass (kernel)."""
+    u = (x - x0) / dx
+    n = z.shape[0]
+    if u <= 0.0:
+        return z[0], grade[0]
+    if u >= n - 1:
+        return z[n - 1], grade[n - 1]
+    i = int(u)
+    f = u - i
+    return z[i] + f * (z[i + 1] - z[i]), grade[i] + f * (grade[i + 1] - grade[i])
+
+
 @dataclass(frozen=True)
 class RoadProfile:
     """A road sampled in space.
@@ -302,7 +317,8 @@ def make_road(
 
 def _derive(ctx) -> dict:
     road = ctx.road
-    return {"P_ROAD_X0": road.x0, "P_ROAD_DX": road.dx, "AR_ROAD": [road.z, road.grade]}
+    return {"P_ROAD_X0": road.x0, "P_ROAD_DX": road.dx,
+            "AR_ROAD": [road.z, road.grade]}
 
 
 def _signals(v) -> list:

@@ -63,7 +63,7 @@ import numpy as np
 from numba import njit
 
 from dctval.core.errors import InputError
-from dctval.model.declare import Energy, Output, Param, State, Subsystem
+from dctval.model.declare import Array, Energy, Output, Param, State, Subsystem
 from dctval.model.road import road_height_slope
 from dctval.model.surfaces import adhesion_coefficient
 
@@ -98,15 +98,23 @@ def _element_force(x_w: float, z_w: float, vx_w: float, vz_w: float, ca: float, 
     """(f_x, f_z, deflection) of one radial element with direction (ca, sa); see the module."""
     xt = x_w + radius * ca
     zt = z_w + radius * sa
-    ht, _ = road_height_slope(xt, road_x0, road_dx, road_z)
+    ht, hs = road_height_slope(xt, road_x0, road_dx, road_z)
     if zt >= ht:
         return 0.0, 0.0, 0.0
     # g(d) = z_w + d*sa - h(x_w + d*ca): g(lo) >= 0 >= g(hi); Newton, kept in the bracket.
+    # The first iterate d = R is the tip, whose road height and slope are known: g(R) < 0.
     lo = 0.0
     hi = radius
     d = radius
-    hs = 0.0
-    for _ in range(8):
+    g = zt - ht
+    if abs(g) < 1e-10:
+        return 0.0, 0.0, 0.0            # converged at the tip: no deflection
+    dg = sa - hs * ca
+    d_new = d - g / dg if dg < 0.0 else 0.5 * (lo + hi)
+    if not (lo < d_new < hi):
+        d_new = 0.5 * (lo + hi)
+    d = d_new
+    for _ in range(7):
         h, hs = road_height_slope(x_w + d * ca, road_x0, road_dx, road_z)
         g = z_w + d * sa - h
         if g > 0.0:
@@ -129,6 +137,51 @@ def _element_force(x_w: float, z_w: float, vx_w: float, vz_w: float, ca: float, 
     if force <= 0.0:
         return 0.0, 0.0, delta
     return -force * ca, -force * sa, delta
+
+
+@njit(cache=True, inline="always")
+def _contact(x_w: float, z_w: float, vx_w: float, vz_w: float, radius: float,
+             n_elements: int, k_radial: float, c_radial: float, road_x0: float,
+             road_dx: float, road_z: np.ndarray, h_max: float) -> tuple[float, float, float]:
+    """The element sum of :func:`radial_spring_tire` given an upper bound ``h_max`` [m] of the
+    road under the rays' x-span (any bound gives the same result: an element whose tip lies
+    above it cannot touch, one visited in vain adds exact zeros)."""
+    fx = 0.0
+    fz = 0.0
+    deflection = 0.0
+    if z_w - radius >= h_max:
+        return 0.0, 0.0, 0.0
+    dalpha = math.pi / n_elements
+    cd = math.cos(dalpha)
+    sd = math.sin(dalpha)
+    j0 = n_elements // 2
+    alpha0 = math.pi + (j0 + 0.5) * dalpha
+    for direction in (1, -1):
+        # cos/sin of alpha_j by rotation: two trig calls per direction, not two per element
+        if direction == 1:
+            ca = math.cos(alpha0)
+            sa = math.sin(alpha0)
+            count = n_elements - j0
+        else:
+            ca = math.cos(alpha0 - dalpha)
+            sa = math.sin(alpha0 - dalpha)
+            count = j0
+        step_s = sd * direction
+        for _j in range(count):
+            c_now = ca
+            s_now = sa
+            ca = c_now * cd - s_now * step_s
+            sa = s_now * cd + c_now * step_s
+            zt = z_w + radius * s_now
+            if zt >= h_max:
+                break
+            f = _element_force(x_w, z_w, vx_w, vz_w, c_now, s_now, radius, k_radial, c_radial,
+                               road_x0, road_dx, road_z)
+            if f[2] > deflection:
+                deflection = f[2]
+            fx += f[0]
+            fz += f[1]
+    return fx, fz, deflection
 
 
 @njit(cache=True)
@@ -177,47 +230,75 @@ def radial_spring_tire(
     visited (outwards from the bottom element), so the cost grows with the contact patch,
     not with N_t: see the figures in the final report / ``tests``; N_t = 36…90 keeps 8…20
     elements in contact at a typical 1.5–2 cm static deflection of a 0.3 m tyre.
+    The model's right-hand side calls :func:`radial_spring_tire_fast`, with the windowed road
+    maximum precomputed in packing (the same result, bit for bit).
     """
-    fx = 0.0
-    fz = 0.0
-    deflection = 0.0
     # Highest road point under the rays' x-span [x_w - R, x_w + R]: every point of a ray lies
     # at or above its tip, so an element whose tip is above it cannot touch, and tips rise
     # monotonically away from the bottom element: scan outwards from the bottom and stop.
     h_max = _max_height(x_w - radius, x_w + radius, road_x0, road_dx, road_z)
-    if z_w - radius >= h_max:
-        return 0.0, 0.0, 0.0
-    dalpha = math.pi / n_elements
-    cd = math.cos(dalpha)
-    sd = math.sin(dalpha)
-    j0 = n_elements // 2
-    alpha0 = math.pi + (j0 + 0.5) * dalpha
-    for direction in (1, -1):
-        # cos/sin of alpha_j by rotation: two trig calls per direction, not two per element
-        if direction == 1:
-            ca = math.cos(alpha0)
-            sa = math.sin(alpha0)
-            count = n_elements - j0
-        else:
-            ca = math.cos(alpha0 - dalpha)
-            sa = math.sin(alpha0 - dalpha)
-            count = j0
-        step_s = sd * direction
-        for _j in range(count):
-            c_now = ca
-            s_now = sa
-            ca = c_now * cd - s_now * step_s
-            sa = s_now * cd + c_now * step_s
-            zt = z_w + radius * s_now
-            if zt >= h_max:
-                break
-            f = _element_force(x_w, z_w, vx_w, vz_w, c_now, s_now, radius, k_radial, c_radial,
-                               road_x0, road_dx, road_z)
-            if f[2] > deflection:
-                deflection = f[2]
-            fx += f[0]
-            fz += f[1]
-    return fx, fz, deflection
+    return _contact(x_w, z_w, vx_w, vz_w, radius, n_elements, k_radial, c_radial, road_x0,
+                    road_dx, road_z, h_max)
+
+
+@njit(cache=True, inline="always")
+def road_bound(x_w: float, road_x0: float, road_dx: float, road_z: np.ndarray,
+               window_max: np.ndarray, width: int) -> float:
+    """An upper bound [m] of the road over [x_w − R, x_w + R] from the windowed maximum.
+
+    ``window_max[i]`` = max(z[i : i + width]) (:func:`window_maximum`, ``width`` ≥ 2R/dx + 1
+    samples): the samples a … b, with a grid step of margin on either side of the span, are
+    covered by the two windows starting at a and at b − width + 1, so two reads replace the
+    scan of the ~2R/dx samples under the tyre. The interpolated profile never exceeds its
+    samples, so the bound holds between them too.
+    """
+    n = road_z.shape[0]
+    i = int(math.floor((x_w - road_x0) / road_dx))
+    half = width // 2 + 1
+    a = i - half - 1
+    b = i + half + 2
+    if a < 0:
+        a = 0
+    if b > n - 1:
+        b = n - 1
+    span = b - a + 1
+    if span < width or 2 * width < span:
+        h = road_z[a] if a <= n - 1 else road_z[n - 1]
+        for k in range(a, b + 1):
+            if road_z[k] > h:
+                h = road_z[k]
+        return h
+    h = window_max[a]
+    hb = window_max[b - width + 1]
+    return hb if hb > h else h
+
+
+@njit(cache=True)
+def radial_spring_tire_fast(x_w: float, z_w: float, vx_w: float, vz_w: float, radius: float,
+                            n_elements: int, k_radial: float, c_radial: float,
+                            road_x0: float, road_dx: float, road_z: np.ndarray,
+                            window_max: np.ndarray,
+                            width: int) -> tuple[float, float, float]:
+    """:func:`radial_spring_tire` with the road's windowed maximum precomputed in packing
+    (``AR_TYRE_HMAX``, ``P_TYRE_HW``; :func:`road_bound`): the same forces, bit for bit
+    (numba kernel of the right-hand side)."""
+    h_max = road_bound(x_w, road_x0, road_dx, road_z, window_max, width)
+    return _contact(x_w, z_w, vx_w, vz_w, radius, n_elements, k_radial, c_radial, road_x0,
+                    road_dx, road_z, h_max)
+
+
+def window_width(radius: float, dx: float) -> int:
+    """Samples [1] of the tyre's windowed road maximum: ≥ 2R/dx + 1 (:func:`road_bound`)."""
+    return int(2.0 * radius / dx) + 2
+
+
+def window_maximum(z: np.ndarray, width: int) -> np.ndarray:
+    """max(z[i : i + width]) [m] for every i (shorter windows at the end)."""
+    z = np.asarray(z, dtype=np.float64)
+    out = z.copy()
+    for k in range(1, width):
+        np.maximum(out[:-k], z[k:], out=out[:-k])
+    return out
 
 
 @njit(cache=True)
@@ -414,6 +495,7 @@ def _derive(ctx) -> dict:
                                        ty.nominal_load / ty.vertical_stiffness, ty.radius, nt)
     zw_f = ty.radius - static_deflection(load_f, ty.radius, nt, k_r)
     zw_r = ty.radius - static_deflection(load_r, ty.radius, nt, k_r)
+    width = window_width(ty.radius, ctx.road.dx)
     c1, c2, c3 = ctx.surface.coefficients
     slope0 = max(c1 * c2 - c3, 1e-6)          # μ'(0) of the adhesion curve
     return {
@@ -422,6 +504,8 @@ def _derive(ctx) -> dict:
         "P_KR": k_r, "P_CR": c_r,
         "P_TAU_D": ty.low_speed_damping * ty.relaxation_length / (ty.nominal_load * slope0),
         "reference": np.array([[0.0, zw_f], [0.0, zw_f], [-L, zw_r], [-L, zw_r]]),
+        "P_TYRE_HW": float(width),
+        "AR_TYRE_HMAX": window_maximum(ctx.road.z, width),
     }
 
 
@@ -449,8 +533,11 @@ SUBSYSTEM = Subsystem(
         Param("P_ZW_R", "m", None, "rear wheel centre height at rest"),
         Param("P_HUBZ_F", "m", None, "front hub height over the body CG"),
         Param("P_HUBZ_R", "m", None, "rear hub height over the body CG"),
+        Param("P_TYRE_HW", "1", None, "samples per window of the windowed road maximum"),
     ),
     outputs=(Output("A_LOAD", "N", "tyre normal load per wheel", size=4),),
+    arrays=(Array("AR_TYRE_HMAX", "road maximum [m] over the P_TYRE_HW samples from each grid "
+                  "point (the tyre's contact search)"),),
     energy=(Energy("E_TYRE_Z", "tyre_vertical", "dissipated", "radial-spring contact work"),
             Energy("E_TYRE_X", "tyre_longitudinal", "dissipated", "longitudinal slip work")),
     derive=_derive, signals=_signals)

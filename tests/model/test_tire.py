@@ -18,11 +18,14 @@ from dctval.model.tire import (
     from_road_frame,
     radial_damping_from_vertical,
     radial_spring_tire,
+    radial_spring_tire_fast,
     radial_stiffness_from_vertical,
     static_deflection,
     to_road_frame,
     traction_force,
     wheel_slip,
+    window_maximum,
+    window_width,
 )
 
 R = 0.3  # tyre radius [m]
@@ -235,3 +238,20 @@ def test_rough_road_matches_a_brute_force_sum_over_all_elements():
                                        road.z)
         assert fz == pytest.approx(fz_ref, rel=2e-3)
         assert fx == pytest.approx(fx_ref, abs=2e-3 * fz_ref)
+
+
+@pytest.mark.parametrize("road_class", ["I", "B", "E"])
+def test_fast_contact_is_bit_identical(road_class):
+    """The right-hand side's tyre (windowed road maximum from packing) gives exactly the forces
+    of :func:`radial_spring_tire`, also at and beyond the ends of the road grid."""
+    road = make_road(road_class, length=30.0, x0=X0, dx=DX, seed=3, grade=0.08)
+    width = window_width(R, road.dx)
+    hmax = window_maximum(road.z, width)
+    rng = np.random.default_rng(7)
+    xs = np.r_[rng.uniform(X0 - 0.5, X0 + road.length + 0.5, 400), X0, X0 + road.length,
+               X0 + 0.1, X0 + road.length - 0.1]
+    for x in xs:
+        h = float(road.height(x))
+        for depth in (-0.01, 0.0, 0.005, 0.02, 0.05):
+            args = (x, h + R - depth, 0.3, -0.05, R, NT, KR, 500.0, road.x0, road.dx, road.z)
+            assert radial_spring_tire_fast(*args, hmax, width) == radial_spring_tire(*args)
