@@ -38,7 +38,7 @@ import math
 import numpy as np
 from numba import njit
 
-from dctval.model.body import corner_forces, sensor_acceleration
+from dctval.model.body import corner_forces_rot, sensor_acceleration_rot
 from dctval.model.clutch import clutch_capacity, friction_coefficient
 from dctval.model.control import launch_controls, traction_control
 from dctval.model.dmf import dmf_hysteresis_torque, dmf_spring_torque
@@ -224,7 +224,13 @@ from dctval.model.layout import (
     P_SX,
     P_SZ,
     P_TAU_D,
+    P_TYRE_CA0,
+    P_TYRE_CA1,
+    P_TYRE_CD,
     P_TYRE_HW,
+    P_TYRE_SA0,
+    P_TYRE_SA1,
+    P_TYRE_SD,
     P_ZW_F,
     P_ZW_R,
     PB,
@@ -242,7 +248,7 @@ from dctval.model.layout import (
     U,
     V,
 )
-from dctval.model.mounts import mount_forces
+from dctval.model.mounts import mount_forces_rot
 from dctval.model.packing import MESH_PAIRS, ModelData, pack
 from dctval.model.resistance import rolling_resistance_force
 from dctval.model.road import road_height_pair
@@ -250,15 +256,29 @@ from dctval.model.shift import shift_controls, synchro_torque
 from dctval.model.tire import radial_spring_tire_fast
 from dctval.model.wheel import backlash_twist, deflection_rate, longitudinal_force
 
-__all__ = ["MESH_PAIRS", "ModelData", "pack", "rhs"]
+__all__ = ["MESH_PAIRS", "NWS", "ModelData", "pack", "rhs", "rhs_ws"]
 
 #: Smoothing speed of the rolling-resistance sign at standstill [m/s].
 ROLLING_V_SMOOTH = 0.05
 _SIGN = np.array(ROTATION_SIGN)
-#: (pinion, wheel) inertia of each mesh: 1st, 2nd, final drive 1, final drive 2
+#: Size of the scratch vector of :func:`rhs_ws`: torques and inertias of the rotational
+#: states, the mounts' CG offset, preloads and generalised force.
+NWS = 2 * NR + 12
+
+
 @njit(cache=True)
 def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarray,
         ms: np.ndarray, p: np.ndarray, ar: tuple) -> None:
+    """Right-hand side dy/dt of the coupled model (numba kernel; writes ``dy`` and ``aux``).
+
+    :func:`rhs_ws` with its scratch vector allocated here (the integrator's loop passes one).
+    """
+    rhs_ws(t, y, dy, aux, mode, ms, p, ar, np.empty(NWS))
+
+
+@njit(cache=True)
+def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarray,
+           ms: np.ndarray, p: np.ndarray, ar: tuple, ws: np.ndarray) -> None:
     """Right-hand side dy/dt of the coupled model (numba kernel; writes ``dy`` and ``aux``).
 
     Parameters
@@ -280,6 +300,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
         Parameter vector.
     ar
         Tuple of 2-D arrays (``AR_*``).
+    ws
+        Scratch vector of :data:`NWS` floats (overwritten; no allocation per call).
     """
     engmap = ar[AR_ENGMAP]
     harm = ar[AR_HARM]
@@ -290,10 +312,16 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     road_g = road[1]
     road_hmax = ar[AR_TYRE_HMAX][0]
     hmax_width = int(p[P_TYRE_HW])
+    tyre_dir = (p[P_TYRE_CD], p[P_TYRE_SD], p[P_TYRE_CA0], p[P_TYRE_SA0], p[P_TYRE_CA1],
+                p[P_TYRE_SA1])
     x0 = p[P_ROAD_X0]
     rdx = p[P_ROAD_DX]
     grav = p[P_G]
-    inertia = np.empty(NR)
+    torque = ws[0:NR]
+    inertia = ws[NR:2 * NR]
+    cg = ws[2 * NR:2 * NR + 3]
+    preload = ws[2 * NR + 3:2 * NR + 6]
+    gen = ws[2 * NR + 6:2 * NR + 12]
     inertia[0] = p[P_I_F1]
     inertia[1] = p[P_I_F2]
     inertia[2] = p[P_I_C1]
@@ -307,7 +335,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
         inertia[W0 + i] = p[P_I_W]
     th = y[TH:TH + NR]
     om = y[OM:OM + NR]
-    torque = np.zeros(NR)
+    for k in range(NR):
+        torque[k] = 0.0
     p_damp = 0.0
     e_sync = 0.0
 
@@ -464,6 +493,12 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     vxb = y[V + XB]
     vzb = y[V + ZB]
     wb = y[V + PB]
+    # cos/sin of the body and powertrain pitch, shared by the corners, mounts, free force
+    # and the accelerometer
+    cpb = math.cos(pb)
+    spb = math.sin(pb)
+    cpt = math.cos(y[Q + PX + 4])
+    spt = math.sin(y[Q + PX + 4])
     fx_body = 0.0
     fz_body = -p[P_MB] * grav
     my_body = 0.0
@@ -495,8 +530,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
         wz = y[Q + WZ + i]
         vwx = y[V + WX + i]
         vwz = y[V + WZ + i]
-        fsx, fsz, m_s, f_up, pw, _ = corner_forces(xb, zb, pb, vxb, vzb, wb, sx, sz, wx, wz,
-                                                   vwx, vwz, f0, kz, cz, kx, cx)
+        fsx, fsz, m_s, f_up, pw, _ = corner_forces_rot(cpb, spb, xb, zb, vxb, vzb, wb, sx, sz,
+                                                       wx, wz, vwx, vwz, f0, kz, cz, kx, cx)
         p_damp += pw
         fx_body -= fsx
         fz_body -= fsz
@@ -504,7 +539,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
         xw = x_ref + wx
         zw = z_ref + wz
         fcx, fcz, _ = radial_spring_tire_fast(xw, zw, vwx, vwz, radius, int(p[P_NT]), p[P_KR],
-                                              p[P_CR], x0, rdx, road_z, road_hmax, hmax_width)
+                                              p[P_CR], x0, rdx, road_z, road_hmax, hmax_width,
+                                              tyre_dir)
         h_road, grade = road_height_pair(xw, x0, rdx, road_z, road_g)
         cgr = 1.0 / math.sqrt(1.0 + grade * grade)
         sgr = grade * cgr
@@ -562,18 +598,15 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     # --- powertrain on its mounts (eqs. 6–12, 19–23) --------------------------------------
     q_pt = y[Q + PX:Q + PX + 6]
     v_pt = y[V + PX:V + PX + 6]
-    cg = np.empty(3)
     cg[0] = p[P_CGX]
     cg[1] = p[P_CGY]
     cg[2] = p[P_CGZ]
-    preload = np.empty(3)
     preload[0] = p[P_MF0]
     preload[1] = p[P_MF1]
     preload[2] = p[P_MF2]
-    gen = np.empty(6)
-    fxm, fzm, mym, pdm, _ = mount_forces(q_pt, v_pt, xb, zb, pb, vxb, vzb, wb, cg,
-                                         ar[AR_MPOS], ar[AR_MK], ar[AR_MC], preload, gen,
-                                         p[P_MS_GAP], p[P_MS_K])
+    fxm, fzm, mym, pdm, _ = mount_forces_rot(cpb, spb, cpt, spt, q_pt, v_pt, xb, zb, vxb,
+                                             vzb, wb, cg, ar[AR_MPOS], ar[AR_MK], ar[AR_MC],
+                                             preload, gen, p[P_MS_GAP], p[P_MS_K])
     p_damp += pdm
     mp = p[P_MP]
     gen[2] -= mp * grav
@@ -584,10 +617,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     rfx = p[P_E_FPX]
     rfy = p[P_E_FPY]
     rfz = p[P_E_FPZ]
-    cp = math.cos(q_pt[4])
-    sp = math.sin(q_pt[4])
-    jfx = -sp * rfx + cp * rfz
-    jfz = -cp * rfx - sp * rfz
+    jfx = -spt * rfx + cpt * rfz
+    jfz = -cpt * rfx - spt * rfz
     gen[0] += ffx
     gen[2] += ffz
     gen[3] += rfy * ffz
@@ -646,7 +677,8 @@ def rhs(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.ndarr
     aux[A_CAP2] = cap2s
     aux[A_BCAP] = bcap
     aux[A_PEDAL] = pedal
-    a_sx, a_sz = sensor_acceleration(ax_b, az_b, alpha_b, pb, wb, p[P_SX], p[P_SZ], grav)
+    a_sx, a_sz = sensor_acceleration_rot(cpb, spb, ax_b, az_b, alpha_b, wb, p[P_SX], p[P_SZ],
+                                         grav)
     aux[A_AX] = a_sx
     aux[A_AZ] = a_sz
     aux[A_MOUNT_FX] = fxm

@@ -41,6 +41,19 @@ def corner_forces(xb: float, zb: float, pb: float, vxb: float, vzb: float, wb: f
                   cx: float) -> tuple[float, float, float, float, float, float]:
     """Suspension forces of one corner (eqs. 27–28) with exact body pitch (numba kernel).
 
+    :func:`corner_forces_rot` with cos/sin of the pitch ``pb`` [rad] taken here (the model's
+    right-hand side takes them once for the four corners)."""
+    return corner_forces_rot(math.cos(pb), math.sin(pb), xb, zb, vxb, vzb, wb, sx, sz, wx, wz,
+                             vwx, vwz, preload, kz, cz, kx, cx)
+
+
+@njit(cache=True)
+def corner_forces_rot(c: float, s: float, xb: float, zb: float, vxb: float, vzb: float,
+                      wb: float, sx: float, sz: float, wx: float, wz: float, vwx: float,
+                      vwz: float, preload: float, kz: float, cz: float, kx: float,
+                      cx: float) -> tuple[float, float, float, float, float, float]:
+    """Suspension forces of one corner (eqs. 27–28) with exact body pitch (numba kernel).
+
     The spring and damper act along the body's axes: with the wheel centre W, the hub point
     H = C + R(θ_b) s (s = hub point in body axes relative to the body CG C, the wheel centre at
     rest) and e = R(θ_b)ᵀ (W − H), the compression is e_z and the fore-aft extension −e_x.
@@ -49,8 +62,10 @@ def corner_forces(xb: float, zb: float, pb: float, vxb: float, vzb: float, wb: f
 
     Parameters
     ----------
-    xb, zb, pb, vxb, vzb, wb
-        Body CG displacement [m], pitch [rad] (positive nose-down) and their rates.
+    c, s
+        cos and sin of the body pitch θ_b [rad] (positive nose-down).
+    xb, zb, vxb, vzb, wb
+        Body CG displacement [m] and the rates of displacement and pitch.
     sx, sz
         Hub point relative to the body CG in body axes [m].
     wx, wz, vwx, vwz
@@ -65,8 +80,6 @@ def corner_forces(xb: float, zb: float, pb: float, vxb: float, vzb: float, wb: f
         the body pitch [N·m]; upward spring force on the body along its z axis [N]; damper power
         [W]; spring energy incl. preload [J].
     """
-    c = math.cos(pb)
-    s = math.sin(pb)
     dx = sx + wx - xb - (c * sx + s * sz)
     dz = sz + wz - zb - (-s * sx + c * sz)
     ex = c * dx - s * dz
@@ -98,8 +111,14 @@ def sensor_acceleration(ax: float, az: float, alpha: float, pb: float, wb: float
     piezo-resistive DC) accelerometer reads: +g on z at rest on level ground, and at standstill
     on an uphill grade α (the body pitched nose-up with the road) x reads +g·sin α, z g·cos α.
     """
-    c = math.cos(pb)
-    s = math.sin(pb)
+    return sensor_acceleration_rot(math.cos(pb), math.sin(pb), ax, az, alpha, wb, sx, sz,
+                                   grav)
+
+
+@njit(cache=True)
+def sensor_acceleration_rot(c: float, s: float, ax: float, az: float, alpha: float, wb: float,
+                            sx: float, sz: float, grav: float) -> tuple[float, float]:
+    """:func:`sensor_acceleration` from cos ``c`` and sin ``s`` of the pitch (numba kernel)."""
     azg = az + grav
     a_x = c * ax - s * azg + alpha * sz - wb * wb * sx
     a_z = s * ax + c * azg - alpha * sx - wb * wb * sz

@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from dctval.model.assembly import rhs
+from dctval.model.assembly import NWS, rhs, rhs_ws
 from dctval.model.declare import (
     EL_CAPACITY,
     EL_COUPLED,
@@ -197,18 +197,20 @@ def engage_dog(k: int, y: np.ndarray, p: np.ndarray, mesh: np.ndarray) -> bool:
 @njit(cache=True)
 def rk4_step(t: float, y: np.ndarray, h: float, k1: np.ndarray, mode: np.ndarray,
              ms: np.ndarray, p: np.ndarray, ar: tuple, k2: np.ndarray, k3: np.ndarray,
-             k4: np.ndarray, tmp: np.ndarray, aux: np.ndarray) -> None:
-    """One classical RK4 step of size ``h`` [s] from (t, y) with the first stage ``k1`` given."""
+             k4: np.ndarray, tmp: np.ndarray, aux: np.ndarray, ws: np.ndarray) -> None:
+    """One classical RK4 step of size ``h`` [s] from (t, y) with the first stage ``k1`` given.
+
+    ``ws`` is the right-hand side's scratch vector (:data:`~dctval.model.assembly.NWS`)."""
     n = y.shape[0]
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    rhs(t + 0.5 * h, tmp, k2, aux, mode, ms, p, ar)
+    rhs_ws(t + 0.5 * h, tmp, k2, aux, mode, ms, p, ar, ws)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    rhs(t + 0.5 * h, tmp, k3, aux, mode, ms, p, ar)
+    rhs_ws(t + 0.5 * h, tmp, k3, aux, mode, ms, p, ar, ws)
     for i in range(n):
         tmp[i] = y[i] + h * k3[i]
-    rhs(t + h, tmp, k4, aux, mode, ms, p, ar)
+    rhs_ws(t + h, tmp, k4, aux, mode, ms, p, ar, ws)
     for i in range(n):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -261,13 +263,14 @@ def rk4_chunk(t: float, y: np.ndarray, h: float, n_out: int, n_sub: int, mode: n
     aux_s = np.empty(NAUX)
     work = np.empty(NY)
     y_old = np.empty(NY)
+    ws = np.empty(NWS)
     t_start = t
     for k in range(n_out):
         for s in range(n_sub):
             t = t_start + (k * n_sub + s) * h
-            rhs(t, y, k1, aux, mode, ms, p, ar)
+            rhs_ws(t, y, k1, aux, mode, ms, p, ar, ws)
             if unlock_check(aux, mode):
-                rhs(t, y, k1, aux, mode, ms, p, ar)
+                rhs_ws(t, y, k1, aux, mode, ms, p, ar, ws)
             if s == 0:
                 row = start + k
                 out_t[row] = t
@@ -275,7 +278,7 @@ def rk4_chunk(t: float, y: np.ndarray, h: float, n_out: int, n_sub: int, mode: n
                 out_aux[row, :] = aux
             for i in range(NY):
                 y_old[i] = y[i]
-            rk4_step(t, y, h, k1, mode, ms, p, ar, k2, k3, k4, tmp, aux_s)
+            rk4_step(t, y, h, k1, mode, ms, p, ar, k2, k3, k4, tmp, aux_s, ws)
             t_new = t_start + (k * n_sub + s + 1) * h
             # locate a clutch's slip reversal inside the step: step to it, lock, finish the step
             for j in range(N_ELEMENTS):
@@ -288,12 +291,12 @@ def rk4_chunk(t: float, y: np.ndarray, h: float, n_out: int, n_sub: int, mode: n
                     tau = s_old / (s_old - s_new)
                     for i in range(NY):
                         y[i] = y_old[i]
-                    rk4_step(t, y, tau * h, k1, mode, ms, p, ar, k2, k3, k4, tmp, aux_s)
+                    rk4_step(t, y, tau * h, k1, mode, ms, p, ar, k2, k3, k4, tmp, aux_s, ws)
                     t_mid = t + tau * h
                     try_lock(j, t_mid, y, mode, ms, p, ar, work, aux_s)
-                    rhs(t_mid, y, k1, aux_s, mode, ms, p, ar)
+                    rhs_ws(t_mid, y, k1, aux_s, mode, ms, p, ar, ws)
                     rk4_step(t_mid, y, (1.0 - tau) * h, k1, mode, ms, p, ar, k2, k3, k4,
-                             tmp, aux_s)
+                             tmp, aux_s, ws)
                     break
             t = t_new
             lock_check(t, y, mode, ms, p, ar, work, aux_s)

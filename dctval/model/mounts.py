@@ -76,6 +76,20 @@ def mount_forces(q: np.ndarray, qd: np.ndarray, xb: float, zb: float, pb: float,
                  stiffness: np.ndarray, damping: np.ndarray, preload: np.ndarray,
                  gen: np.ndarray, stop_gap: float = 1.0, stop_stiffness: float = 0.0
                  ) -> tuple[float, float, float, float, float]:
+    """Mount forces on the powertrain and the body (numba kernel): :func:`mount_forces_rot`
+    with cos/sin of the body pitch ``pb`` and of the powertrain pitch ``q[4]`` taken here (the
+    model's right-hand side shares them with the corners and the free force)."""
+    return mount_forces_rot(math.cos(pb), math.sin(pb), math.cos(q[4]), math.sin(q[4]), q, qd,
+                            xb, zb, vxb, vzb, wb, cg, positions, stiffness, damping, preload,
+                            gen, stop_gap, stop_stiffness)
+
+
+@njit(cache=True)
+def mount_forces_rot(cb: float, sb: float, cp: float, sp: float, q: np.ndarray, qd: np.ndarray,
+                     xb: float, zb: float, vxb: float, vzb: float, wb: float, cg: np.ndarray,
+                     positions: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+                     preload: np.ndarray, gen: np.ndarray, stop_gap: float,
+                     stop_stiffness: float) -> tuple[float, float, float, float, float]:
     """Mount forces on the powertrain and the body (numba kernel).
 
     Pitch rotations are exact (the powertrain and the body pitch with the road by up to the
@@ -86,10 +100,12 @@ def mount_forces(q: np.ndarray, qd: np.ndarray, xb: float, zb: float, pb: float,
 
     Parameters
     ----------
+    cb, sb, cp, sp
+        cos and sin of the body pitch θ_b and of the powertrain pitch θ_yp = ``q[4]`` [rad].
     q, qd
         Powertrain displacement (x, y, z [m], θx, θy, θz [rad]) and velocity.
-    xb, zb, pb, vxb, vzb, wb
-        Body CG displacement [m], pitch [rad] and their rates.
+    xb, zb, vxb, vzb, wb
+        Body CG displacement [m], its rates and the pitch rate [rad/s].
     cg
         Powertrain CG relative to the body CG at rest [m] (3).
     positions, stiffness, damping
@@ -118,10 +134,6 @@ def mount_forces(q: np.ndarray, qd: np.ndarray, xb: float, zb: float, pb: float,
     myb = 0.0
     pdiss = 0.0
     energy = 0.0
-    cb = math.cos(pb)
-    sb = math.sin(pb)
-    cp = math.cos(q[4])
-    sp = math.sin(q[4])
     for i in range(3):
         rx = positions[i, 0]
         ry = positions[i, 1]

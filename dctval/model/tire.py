@@ -139,32 +139,46 @@ def _element_force(x_w: float, z_w: float, vx_w: float, vz_w: float, ca: float, 
     return -force * ca, -force * sa, delta
 
 
+@njit(cache=True)
+def element_directions(n_elements: int) -> tuple[float, float, float, float, float, float]:
+    """cos, sin of the element spacing π/N_t and of the two bottom elements' angles (kernel).
+
+    The element loop of :func:`radial_spring_tire` rotates from the bottom element outwards
+    (two trig calls per direction, not two per element); these six values depend on N_t
+    alone, so the model packs them once (``P_TYRE_CD`` …) instead of every call.
+    """
+    dalpha = math.pi / n_elements
+    j0 = n_elements // 2
+    alpha0 = math.pi + (j0 + 0.5) * dalpha
+    return (math.cos(dalpha), math.sin(dalpha), math.cos(alpha0), math.sin(alpha0),
+            math.cos(alpha0 - dalpha), math.sin(alpha0 - dalpha))
+
+
 @njit(cache=True, inline="always")
 def _contact(x_w: float, z_w: float, vx_w: float, vz_w: float, radius: float,
              n_elements: int, k_radial: float, c_radial: float, road_x0: float,
-             road_dx: float, road_z: np.ndarray, h_max: float) -> tuple[float, float, float]:
+             road_dx: float, road_z: np.ndarray, h_max: float, cd: float, sd: float,
+             ca0: float, sa0: float, ca1: float,
+             sa1: float) -> tuple[float, float, float]:
     """The element sum of :func:`radial_spring_tire` given an upper bound ``h_max`` [m] of the
     road under the rays' x-span (any bound gives the same result: an element whose tip lies
-    above it cannot touch, one visited in vain adds exact zeros)."""
+    above it cannot touch, one visited in vain adds exact zeros) and the element directions
+    (:func:`element_directions`)."""
     fx = 0.0
     fz = 0.0
     deflection = 0.0
     if z_w - radius >= h_max:
         return 0.0, 0.0, 0.0
-    dalpha = math.pi / n_elements
-    cd = math.cos(dalpha)
-    sd = math.sin(dalpha)
     j0 = n_elements // 2
-    alpha0 = math.pi + (j0 + 0.5) * dalpha
     for direction in (1, -1):
-        # cos/sin of alpha_j by rotation: two trig calls per direction, not two per element
+        # cos/sin of alpha_j by rotation from the bottom element
         if direction == 1:
-            ca = math.cos(alpha0)
-            sa = math.sin(alpha0)
+            ca = ca0
+            sa = sa0
             count = n_elements - j0
         else:
-            ca = math.cos(alpha0 - dalpha)
-            sa = math.sin(alpha0 - dalpha)
+            ca = ca1
+            sa = sa1
             count = j0
         step_s = sd * direction
         for _j in range(count):
@@ -237,8 +251,9 @@ def radial_spring_tire(
     # at or above its tip, so an element whose tip is above it cannot touch, and tips rise
     # monotonically away from the bottom element: scan outwards from the bottom and stop.
     h_max = _max_height(x_w - radius, x_w + radius, road_x0, road_dx, road_z)
+    cd, sd, ca0, sa0, ca1, sa1 = element_directions(n_elements)
     return _contact(x_w, z_w, vx_w, vz_w, radius, n_elements, k_radial, c_radial, road_x0,
-                    road_dx, road_z, h_max)
+                    road_dx, road_z, h_max, cd, sd, ca0, sa0, ca1, sa1)
 
 
 @njit(cache=True, inline="always")
@@ -277,14 +292,16 @@ def road_bound(x_w: float, road_x0: float, road_dx: float, road_z: np.ndarray,
 def radial_spring_tire_fast(x_w: float, z_w: float, vx_w: float, vz_w: float, radius: float,
                             n_elements: int, k_radial: float, c_radial: float,
                             road_x0: float, road_dx: float, road_z: np.ndarray,
-                            window_max: np.ndarray,
-                            width: int) -> tuple[float, float, float]:
+                            window_max: np.ndarray, width: int,
+                            directions: tuple) -> tuple[float, float, float]:
     """:func:`radial_spring_tire` with the road's windowed maximum precomputed in packing
-    (``AR_TYRE_HMAX``, ``P_TYRE_HW``; :func:`road_bound`): the same forces, bit for bit
-    (numba kernel of the right-hand side)."""
+    (``AR_TYRE_HMAX``, ``P_TYRE_HW``; :func:`road_bound`) and the element ``directions``
+    packed (:func:`element_directions`, ``P_TYRE_CD`` …): the same forces, bit for bit (numba
+    kernel of the right-hand side)."""
     h_max = road_bound(x_w, road_x0, road_dx, road_z, window_max, width)
+    cd, sd, ca0, sa0, ca1, sa1 = directions
     return _contact(x_w, z_w, vx_w, vz_w, radius, n_elements, k_radial, c_radial, road_x0,
-                    road_dx, road_z, h_max)
+                    road_dx, road_z, h_max, cd, sd, ca0, sa0, ca1, sa1)
 
 
 def window_width(radius: float, dx: float) -> int:
@@ -505,6 +522,8 @@ def _derive(ctx) -> dict:
         "P_TAU_D": ty.low_speed_damping * ty.relaxation_length / (ty.nominal_load * slope0),
         "reference": np.array([[0.0, zw_f], [0.0, zw_f], [-L, zw_r], [-L, zw_r]]),
         "P_TYRE_HW": float(width),
+        **dict(zip(("P_TYRE_CD", "P_TYRE_SD", "P_TYRE_CA0", "P_TYRE_SA0", "P_TYRE_CA1",
+                    "P_TYRE_SA1"), element_directions(int(nt)))),
         "AR_TYRE_HMAX": window_maximum(ctx.road.z, width),
     }
 
@@ -534,6 +553,12 @@ SUBSYSTEM = Subsystem(
         Param("P_HUBZ_F", "m", None, "front hub height over the body CG"),
         Param("P_HUBZ_R", "m", None, "rear hub height over the body CG"),
         Param("P_TYRE_HW", "1", None, "samples per window of the windowed road maximum"),
+        Param("P_TYRE_CD", "1", None, "cos of the element spacing π/N_t"),
+        Param("P_TYRE_SD", "1", None, "sin of the element spacing π/N_t"),
+        Param("P_TYRE_CA0", "1", None, "cos of the angle of element N_t // 2"),
+        Param("P_TYRE_SA0", "1", None, "sin of the angle of element N_t // 2"),
+        Param("P_TYRE_CA1", "1", None, "cos of the angle of element N_t // 2 − 1"),
+        Param("P_TYRE_SA1", "1", None, "sin of the angle of element N_t // 2 − 1"),
     ),
     outputs=(Output("A_LOAD", "N", "tyre normal load per wheel", size=4),),
     arrays=(Array("AR_TYRE_HMAX", "road maximum [m] over the P_TYRE_HW samples from each grid "

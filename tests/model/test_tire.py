@@ -14,6 +14,7 @@ from dctval.model.tire import (
     contact_elements,
     effective_vertical_stiffness,
     element_angles,
+    element_directions,
     flat_road_force,
     from_road_frame,
     radial_damping_from_vertical,
@@ -246,6 +247,7 @@ def test_fast_contact_is_bit_identical(road_class):
     of :func:`radial_spring_tire`, also at and beyond the ends of the road grid."""
     road = make_road(road_class, length=30.0, x0=X0, dx=DX, seed=3, grade=0.08)
     width = window_width(R, road.dx)
+    directions = element_directions(NT)
     hmax = window_maximum(road.z, width)
     rng = np.random.default_rng(7)
     xs = np.r_[rng.uniform(X0 - 0.5, X0 + road.length + 0.5, 400), X0, X0 + road.length,
@@ -254,4 +256,5 @@ def test_fast_contact_is_bit_identical(road_class):
         h = float(road.height(x))
         for depth in (-0.01, 0.0, 0.005, 0.02, 0.05):
             args = (x, h + R - depth, 0.3, -0.05, R, NT, KR, 500.0, road.x0, road.dx, road.z)
-            assert radial_spring_tire_fast(*args, hmax, width) == radial_spring_tire(*args)
+            fast = radial_spring_tire_fast(*args, hmax, width, directions)
+            assert fast == radial_spring_tire(*args)
