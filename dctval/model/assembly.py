@@ -310,7 +310,7 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
     road = ar[AR_ROAD]
     road_z = road[0]
     road_g = road[1]
-    road_hmax = ar[AR_TYRE_HMAX][0]
+    road_hmax = ar[AR_TYRE_HMAX]
     hmax_width = int(p[P_TYRE_HW])
     tyre_dir = (p[P_TYRE_CD], p[P_TYRE_SD], p[P_TYRE_CA0], p[P_TYRE_SA0], p[P_TYRE_CA1],
                 p[P_TYRE_SA1])

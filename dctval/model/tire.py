@@ -94,11 +94,21 @@ def _max_height(xa: float, xb: float, x0: float, dx: float, z: np.ndarray) -> fl
 @njit(cache=True, inline="always")
 def _element_force(x_w: float, z_w: float, vx_w: float, vz_w: float, ca: float, sa: float,
                    radius: float, k_radial: float, c_radial: float, road_x0: float,
-                   road_dx: float, road_z: np.ndarray) -> tuple[float, float, float]:
-    """(f_x, f_z, deflection) of one radial element with direction (ca, sa); see the module."""
+                   road_dx: float, road_z: np.ndarray, flat: bool,
+                   h_flat: float) -> tuple[float, float, float]:
+    """(f_x, f_z, deflection) of one radial element with direction (ca, sa); see the module.
+
+    ``flat``: every grid sample the rays can reach holds the same height, so every road
+    lookup inside the span returns ``h_flat`` (that height + 0.0, as the interpolation
+    computes it) and the slope 0.0 (0.0 / dx): the same numbers without the lookups.
+    """
     xt = x_w + radius * ca
     zt = z_w + radius * sa
-    ht, hs = road_height_slope(xt, road_x0, road_dx, road_z)
+    if flat:
+        ht = h_flat
+        hs = 0.0
+    else:
+        ht, hs = road_height_slope(xt, road_x0, road_dx, road_z)
     if zt >= ht:
         return 0.0, 0.0, 0.0
     # g(d) = z_w + d*sa - h(x_w + d*ca): g(lo) >= 0 >= g(hi); Newton, kept in the bracket.
@@ -115,7 +125,11 @@ def _element_force(x_w: float, z_w: float, vx_w: float, vz_w: float, ca: float, 
         d_new = 0.5 * (lo + hi)
     d = d_new
     for _ in range(7):
-        h, hs = road_height_slope(x_w + d * ca, road_x0, road_dx, road_z)
+        if flat:
+            h = h_flat
+            hs = 0.0
+        else:
+            h, hs = road_height_slope(x_w + d * ca, road_x0, road_dx, road_z)
         g = z_w + d * sa - h
         if g > 0.0:
             lo = d
@@ -158,8 +172,8 @@ def element_directions(n_elements: int) -> tuple[float, float, float, float, flo
 def _contact(x_w: float, z_w: float, vx_w: float, vz_w: float, radius: float,
              n_elements: int, k_radial: float, c_radial: float, road_x0: float,
              road_dx: float, road_z: np.ndarray, h_max: float, cd: float, sd: float,
-             ca0: float, sa0: float, ca1: float,
-             sa1: float) -> tuple[float, float, float]:
+             ca0: float, sa0: float, ca1: float, sa1: float, flat: bool,
+             h_flat: float) -> tuple[float, float, float]:
     """The element sum of :func:`radial_spring_tire` given an upper bound ``h_max`` [m] of the
     road under the rays' x-span (any bound gives the same result: an element whose tip lies
     above it cannot touch, one visited in vain adds exact zeros) and the element directions
@@ -190,7 +204,7 @@ def _contact(x_w: float, z_w: float, vx_w: float, vz_w: float, radius: float,
             if zt >= h_max:
                 break
             f = _element_force(x_w, z_w, vx_w, vz_w, c_now, s_now, radius, k_radial, c_radial,
-                               road_x0, road_dx, road_z)
+                               road_x0, road_dx, road_z, flat, h_flat)
             if f[2] > deflection:
                 deflection = f[2]
             fx += f[0]
@@ -253,20 +267,24 @@ def radial_spring_tire(
     h_max = _max_height(x_w - radius, x_w + radius, road_x0, road_dx, road_z)
     cd, sd, ca0, sa0, ca1, sa1 = element_directions(n_elements)
     return _contact(x_w, z_w, vx_w, vz_w, radius, n_elements, k_radial, c_radial, road_x0,
-                    road_dx, road_z, h_max, cd, sd, ca0, sa0, ca1, sa1)
+                    road_dx, road_z, h_max, cd, sd, ca0, sa0, ca1, sa1, False, 0.0)
 
 
 @njit(cache=True, inline="always")
 def road_bound(x_w: float, road_x0: float, road_dx: float, road_z: np.ndarray,
-               window_max: np.ndarray, width: int) -> float:
-    """An upper bound [m] of the road over [x_w − R, x_w + R] from the windowed maximum.
+               window: np.ndarray, width: int) -> tuple[float, bool]:
+    """An upper bound [m] of the road over [x_w − R, x_w + R] from the windowed maximum, and
+    whether the road is level there (every sample the rays can reach at one height).
 
-    ``window_max[i]`` = max(z[i : i + width]) (:func:`window_maximum`, ``width`` ≥ 2R/dx + 1
-    samples): the samples a … b, with a grid step of margin on either side of the span, are
-    covered by the two windows starting at a and at b − width + 1, so two reads replace the
-    scan of the ~2R/dx samples under the tyre. The interpolated profile never exceeds its
-    samples, so the bound holds between them too.
+    ``window[0, i]`` = max(z[i : i + width]), ``window[1, i]`` the minimum
+    (:func:`window_maximum`, ``width`` ≥ 2R/dx + 1 samples): the samples a … b, with a grid
+    step of margin on either side of the span, are covered by the two windows starting at a
+    and at b − width + 1, so two reads replace the scan of the ~2R/dx samples under the tyre.
+    The interpolated profile never exceeds its samples, so the bound holds between them too.
+    Level only away from the grid's ends (where the lookups return the end sample as is).
     """
+    window_max = window[0]
+    window_min = window[1]
     n = road_z.shape[0]
     i = int(math.floor((x_w - road_x0) / road_dx))
     half = width // 2 + 1
@@ -282,26 +300,32 @@ def road_bound(x_w: float, road_x0: float, road_dx: float, road_z: np.ndarray,
         for k in range(a, b + 1):
             if road_z[k] > h:
                 h = road_z[k]
-        return h
+        return h, False
     h = window_max[a]
     hb = window_max[b - width + 1]
-    return hb if hb > h else h
+    if hb > h:
+        h = hb
+    lo = window_min[a]
+    lb = window_min[b - width + 1]
+    if lb < lo:
+        lo = lb
+    return h, (lo == h and a > 0 and b < n - 1)
 
 
 @njit(cache=True)
 def radial_spring_tire_fast(x_w: float, z_w: float, vx_w: float, vz_w: float, radius: float,
                             n_elements: int, k_radial: float, c_radial: float,
                             road_x0: float, road_dx: float, road_z: np.ndarray,
-                            window_max: np.ndarray, width: int,
+                            window: np.ndarray, width: int,
                             directions: tuple) -> tuple[float, float, float]:
     """:func:`radial_spring_tire` with the road's windowed maximum precomputed in packing
     (``AR_TYRE_HMAX``, ``P_TYRE_HW``; :func:`road_bound`) and the element ``directions``
     packed (:func:`element_directions`, ``P_TYRE_CD`` …): the same forces, bit for bit (numba
     kernel of the right-hand side)."""
-    h_max = road_bound(x_w, road_x0, road_dx, road_z, window_max, width)
+    h_max, flat = road_bound(x_w, road_x0, road_dx, road_z, window, width)
     cd, sd, ca0, sa0, ca1, sa1 = directions
     return _contact(x_w, z_w, vx_w, vz_w, radius, n_elements, k_radial, c_radial, road_x0,
-                    road_dx, road_z, h_max, cd, sd, ca0, sa0, ca1, sa1)
+                    road_dx, road_z, h_max, cd, sd, ca0, sa0, ca1, sa1, flat, h_max + 0.0)
 
 
 def window_width(radius: float, dx: float) -> int:
@@ -310,12 +334,15 @@ def window_width(radius: float, dx: float) -> int:
 
 
 def window_maximum(z: np.ndarray, width: int) -> np.ndarray:
-    """max(z[i : i + width]) [m] for every i (shorter windows at the end)."""
+    """Rows max(z[i : i + width]) and min(z[i : i + width]) [m] for every i (shorter windows
+    at the end): the tyre's road bound and level test (:func:`road_bound`)."""
     z = np.asarray(z, dtype=np.float64)
-    out = z.copy()
+    hi = z.copy()
+    lo = z.copy()
     for k in range(1, width):
-        np.maximum(out[:-k], z[k:], out=out[:-k])
-    return out
+        np.maximum(hi[:-k], z[k:], out=hi[:-k])
+        np.minimum(lo[:-k], z[k:], out=lo[:-k])
+    return np.vstack([hi, lo])
 
 
 @njit(cache=True)
@@ -561,8 +588,8 @@ SUBSYSTEM = Subsystem(
         Param("P_TYRE_SA1", "1", None, "sin of the angle of element N_t // 2 − 1"),
     ),
     outputs=(Output("A_LOAD", "N", "tyre normal load per wheel", size=4),),
-    arrays=(Array("AR_TYRE_HMAX", "road maximum [m] over the P_TYRE_HW samples from each grid "
-                  "point (the tyre's contact search)"),),
+    arrays=(Array("AR_TYRE_HMAX", "road maximum and minimum [m] over the P_TYRE_HW samples "
+                  "from each grid point (the tyre's contact search)"),),
     energy=(Energy("E_TYRE_Z", "tyre_vertical", "dissipated", "radial-spring contact work"),
             Energy("E_TYRE_X", "tyre_longitudinal", "dissipated", "longitudinal slip work")),
     derive=_derive, signals=_signals)

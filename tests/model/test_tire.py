@@ -241,11 +241,13 @@ def test_rough_road_matches_a_brute_force_sum_over_all_elements():
         assert fx == pytest.approx(fx_ref, abs=2e-3 * fz_ref)
 
 
-@pytest.mark.parametrize("road_class", ["I", "B", "E"])
-def test_fast_contact_is_bit_identical(road_class):
-    """The right-hand side's tyre (windowed road maximum from packing) gives exactly the forces
-    of :func:`radial_spring_tire`, also at and beyond the ends of the road grid."""
-    road = make_road(road_class, length=30.0, x0=X0, dx=DX, seed=3, grade=0.08)
+@pytest.mark.parametrize(("road_class", "grade"), [("I", 0.0), ("I", -0.08), ("B", 0.08),
+                                                   ("E", 0.0)])
+def test_fast_contact_is_bit_identical(road_class, grade):
+    """The right-hand side's tyre (windowed road maximum and level test from packing) gives
+    exactly the forces of :func:`radial_spring_tire`, on level and rough stretches, also at and
+    beyond the ends of the road grid."""
+    road = make_road(road_class, length=30.0, x0=X0, dx=DX, seed=3, grade=grade)
     width = window_width(R, road.dx)
     directions = element_directions(NT)
     hmax = window_maximum(road.z, width)
