@@ -42,8 +42,8 @@ from dctval.model.body import corner_forces_rot, sensor_acceleration_rot
 from dctval.model.clutch import clutch_capacity, friction_coefficient
 from dctval.model.control import launch_controls, traction_control
 from dctval.model.dmf import dmf_hysteresis_torque, dmf_spring_torque
-from dctval.model.engine import harmonic_factor, mean_torque, reciprocating_torque_force
-from dctval.model.gears import mesh_stiffness
+from dctval.model.engine import harmonic_factor_rows, mean_torque_map, reciprocating_torque_force
+from dctval.model.gears import mesh_stiffness_row
 from dctval.model.layout import (
     A_AX,
     A_AZ,
@@ -261,8 +261,14 @@ __all__ = ["MESH_PAIRS", "NWS", "ModelData", "pack", "rhs", "rhs_ws"]
 #: Smoothing speed of the rolling-resistance sign at standstill [m/s].
 ROLLING_V_SMOOTH = 0.05
 _SIGN = np.array(ROTATION_SIGN)
-#: Size of the scratch vector of :func:`rhs_ws`: torques and inertias of the rotational
-#: states, the mounts' CG offset, preloads and generalised force.
+#: Offsets in the scratch vector of :func:`rhs_ws` (indexed in place: an array view costs two
+#: atomic reference-count operations): torques and inertias of the rotational states, the
+#: mounts' CG offset, preloads and generalised force; its size.
+WS_TORQUE = 0
+WS_INERTIA = NR
+WS_CG = 2 * NR
+WS_PRELOAD = 2 * NR + 3
+WS_GEN = 2 * NR + 6
 NWS = 2 * NR + 12
 
 
@@ -317,39 +323,32 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
     x0 = p[P_ROAD_X0]
     rdx = p[P_ROAD_DX]
     grav = p[P_G]
-    torque = ws[0:NR]
-    inertia = ws[NR:2 * NR]
-    cg = ws[2 * NR:2 * NR + 3]
-    preload = ws[2 * NR + 3:2 * NR + 6]
-    gen = ws[2 * NR + 6:2 * NR + 12]
-    inertia[0] = p[P_I_F1]
-    inertia[1] = p[P_I_F2]
-    inertia[2] = p[P_I_C1]
-    inertia[3] = p[P_I_C2]
-    inertia[G1] = p[P_I_G1]
-    inertia[G2] = p[P_I_G2]
-    inertia[O1] = p[P_I_O1]
-    inertia[O2] = p[P_I_O2]
-    inertia[DF] = p[P_I_DF]
+    ws[WS_INERTIA + 0] = p[P_I_F1]
+    ws[WS_INERTIA + 1] = p[P_I_F2]
+    ws[WS_INERTIA + 2] = p[P_I_C1]
+    ws[WS_INERTIA + 3] = p[P_I_C2]
+    ws[WS_INERTIA + G1] = p[P_I_G1]
+    ws[WS_INERTIA + G2] = p[P_I_G2]
+    ws[WS_INERTIA + O1] = p[P_I_O1]
+    ws[WS_INERTIA + O2] = p[P_I_O2]
+    ws[WS_INERTIA + DF] = p[P_I_DF]
     for i in range(4):
-        inertia[W0 + i] = p[P_I_W]
-    th = y[TH:TH + NR]
-    om = y[OM:OM + NR]
+        ws[WS_INERTIA + W0 + i] = p[P_I_W]
     for k in range(NR):
-        torque[k] = 0.0
+        ws[WS_TORQUE + k] = 0.0
     p_damp = 0.0
     e_sync = 0.0
 
     # --- controls -------------------------------------------------------------------------
     pedal, t_em, tc1_cmd, _, bcap, pi_rate, w_target = launch_controls(
-        t, om[F1], y[PI_STATE], ms[MS_TLOCK], p, engmap, ar[AR_REPLAY])
+        t, y[OM + F1], y[PI_STATE], ms[MS_TLOCK], p, engmap, ar[AR_REPLAY])
 
     # traction control cuts the requested torque when the driven wheels spin (not when the
     # engine torque is replayed: a measured torque already holds the ECU's cut)
     if p[P_ASR_GAIN] > 0.0 and not (p[P_REPLAY] > 0.5 and p[P_RP_TE] > 0.5):
-        t_drag = mean_torque(om[F1], 0.0, engmap[0], engmap[1], engmap[2], p[P_E_PEXP])
-        t_em = traction_control(t_em, 0.5 * (om[W0] + om[W0 + 1]) * p[P_R],
-                                0.5 * (om[W0 + 2] + om[W0 + 3]) * p[P_R], t_drag,
+        t_drag = mean_torque_map(y[OM + F1], 0.0, engmap, p[P_E_PEXP])
+        t_em = traction_control(t_em, 0.5 * (y[OM + W0] + y[OM + W0 + 1]) * p[P_R],
+                                0.5 * (y[OM + W0 + 2] + y[OM + W0 + 3]) * p[P_R], t_drag,
                                 p[P_ASR_SLIP], p[P_ASR_GAIN])
 
     # --- shift strategy: clutch commands and the engine torque intervention ----------------
@@ -365,26 +364,26 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
         t_em = 0.0
     else:
         ncyl = int(p[P_E_NCYL])
-        t_rec, f_free = reciprocating_torque_force(th[F1], om[F1], p[P_E_MREC], p[P_E_R],
+        t_rec, f_free = reciprocating_torque_force(y[TH + F1], y[OM + F1], p[P_E_MREC], p[P_E_R],
                                                    p[P_E_LAM], ncyl)
-        te = t_em * (1.0 + harmonic_factor(th[F1], harm[0], harm[1], harm[2])) + t_rec
+        te = t_em * (1.0 + harmonic_factor_rows(y[TH + F1], harm)) + t_rec
 
     # --- dual-mass flywheel (eq. 2) -------------------------------------------------------
-    phi_d = om[F1] - om[F2]
+    phi_d = y[OM + F1] - y[OM + F2]
     t_hyst = dmf_hysteresis_torque(phi_d, p[P_DMF_TH], p[P_DMF_WH])
-    t_dmf = (dmf_spring_torque(th[F1] - th[F2], p[P_DMF_K1], p[P_DMF_K2], p[P_DMF_K3],
+    t_dmf = (dmf_spring_torque(y[TH + F1] - y[TH + F2], p[P_DMF_K1], p[P_DMF_K2], p[P_DMF_K3],
                                p[P_DMF_PHI1], p[P_DMF_PHI2]) + p[P_DMF_C] * phi_d + t_hyst)
     p_damp += p[P_DMF_C] * phi_d * phi_d + t_hyst * phi_d
-    torque[F1] += te - t_dmf
+    ws[WS_TORQUE + F1] += te - t_dmf
 
     # --- input shafts (k4, k5): clutch disc → pinion -------------------------------------
-    ts1 = p[P_KS1] * (th[C1] - th[G1]) + p[P_CS1] * (om[C1] - om[G1])
-    ts2 = p[P_KS2] * (th[C2] - th[G2]) + p[P_CS2] * (om[C2] - om[G2])
-    p_damp += p[P_CS1] * (om[C1] - om[G1]) ** 2 + p[P_CS2] * (om[C2] - om[G2]) ** 2
-    torque[C1] -= ts1
-    torque[G1] += ts1
-    torque[C2] -= ts2
-    torque[G2] += ts2
+    ts1 = p[P_KS1] * (y[TH + C1] - y[TH + G1]) + p[P_CS1] * (y[OM + C1] - y[OM + G1])
+    ts2 = p[P_KS2] * (y[TH + C2] - y[TH + G2]) + p[P_CS2] * (y[OM + C2] - y[OM + G2])
+    p_damp += p[P_CS1] * (y[OM + C1] - y[OM + G1]) ** 2 + p[P_CS2] * (y[OM + C2] - y[OM + G2]) ** 2
+    ws[WS_TORQUE + C1] -= ts1
+    ws[WS_TORQUE + G1] += ts1
+    ws[WS_TORQUE + C2] -= ts2
+    ws[WS_TORQUE + G2] += ts2
 
     # --- gear meshes (eqs. 3–5) -----------------------------------------------------------
     # speed gears: the gear each shaft's synchroniser has engaged (none while synchronising,
@@ -415,9 +414,9 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
             sync_gear = int(y[D_SYNC1]) if shaft == 1 else int(y[D_SYNC2])
             ratio = mesh[MESH_ROW_OF_GEAR[sync_gear], MESH_RW] / mesh[
                 MESH_ROW_OF_GEAR[sync_gear], MESH_RP]
-            torque[ip] -= t_syn
-            torque[iw] += t_syn * ratio
-            e_sync += t_syn * (om[ip] - ratio * om[iw])
+            ws[WS_TORQUE + ip] -= t_syn
+            ws[WS_TORQUE + iw] += t_syn * ratio
+            e_sync += t_syn * (y[OM + ip] - ratio * y[OM + iw])
             aux[A_SYNC1 + j] = t_syn
             continue
         if j < 2:
@@ -425,40 +424,40 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
             aux[A_SYNC1 + j] = 0.0
         rp = mesh[row, MESH_RP]
         rw = mesh[row, MESH_RW]
-        k, dk = mesh_stiffness(th[ip], mesh[row, MESH_Z], mesh[row, MESH_GAMMA],
-                               mesh[row, MESH_K], coef[row])
-        delta = rp * th[ip] - rw * th[iw] - off
-        delta_d = rp * om[ip] - rw * om[iw]
+        k, dk = mesh_stiffness_row(y[TH + ip], mesh[row, MESH_Z], mesh[row, MESH_GAMMA],
+                                   mesh[row, MESH_K], coef, row)
+        delta = rp * y[TH + ip] - rw * y[TH + iw] - off
+        delta_d = rp * y[OM + ip] - rw * y[OM + iw]
         c = mesh[row, MESH_C]
         force = k * delta + c * delta_d
-        torque[ip] -= rp * force
-        torque[iw] += rw * force
+        ws[WS_TORQUE + ip] -= rp * force
+        ws[WS_TORQUE + iw] += rw * force
         p_damp += c * delta_d * delta_d
-        p_param += 0.5 * dk * om[ip] * delta * delta
+        p_param += 0.5 * dk * y[OM + ip] * delta * delta
         if j == 0:
             mesh1_force = force
 
     # --- half shafts ----------------------------------------------------------------------
     # (with the driveline's lash: spring and damper act only in contact)
     lash = p[P_HS_LASH]
-    tw0 = backlash_twist(th[DF] - th[W0], lash)
-    tw1 = backlash_twist(th[DF] - th[W0 + 1], lash)
+    tw0 = backlash_twist(y[TH + DF] - y[TH + W0], lash)
+    tw1 = backlash_twist(y[TH + DF] - y[TH + W0 + 1], lash)
     c0 = p[P_HS_C] if tw0 != 0.0 or lash <= 0.0 else 0.0
     c1 = p[P_HS_C] if tw1 != 0.0 or lash <= 0.0 else 0.0
-    t_hs0 = p[P_HS_K] * tw0 + c0 * (om[DF] - om[W0])
-    t_hs1 = p[P_HS_K] * tw1 + c1 * (om[DF] - om[W0 + 1])
-    p_damp += c0 * (om[DF] - om[W0]) ** 2 + c1 * (om[DF] - om[W0 + 1]) ** 2
-    torque[DF] -= t_hs0 + t_hs1
-    torque[W0] += t_hs0
-    torque[W0 + 1] += t_hs1
+    t_hs0 = p[P_HS_K] * tw0 + c0 * (y[OM + DF] - y[OM + W0])
+    t_hs1 = p[P_HS_K] * tw1 + c1 * (y[OM + DF] - y[OM + W0 + 1])
+    p_damp += c0 * (y[OM + DF] - y[OM + W0]) ** 2 + c1 * (y[OM + DF] - y[OM + W0 + 1]) ** 2
+    ws[WS_TORQUE + DF] -= t_hs0 + t_hs1
+    ws[WS_TORQUE + W0] += t_hs0
+    ws[WS_TORQUE + W0 + 1] += t_hs1
 
     # --- clutches: slipping friction or the locked constraint torque ----------------------
     muk = p[P_CL_MUK]
     reff = p[P_CL_REFF]
     zc = p[P_CL_Z]
     # kinetic friction over slip speed (the commanded torque holds at the reference slip)
-    mu1 = friction_coefficient(om[F2] - om[C1], muk, p[P_CL_GAMMA], p[P_CL_SREF])
-    mu2 = friction_coefficient(om[F2] - om[C2], muk, p[P_CL_GAMMA], p[P_CL_SREF])
+    mu1 = friction_coefficient(y[OM + F2] - y[OM + C1], muk, p[P_CL_GAMMA], p[P_CL_SREF])
+    mu2 = friction_coefficient(y[OM + F2] - y[OM + C2], muk, p[P_CL_GAMMA], p[P_CL_SREF])
     cap1 = clutch_capacity(fn1, mu1, reff, zc)
     cap1s = clutch_capacity(fn1, p[P_CL_MUS], reff, zc)
     cap2 = clutch_capacity(fn2, mu2, reff, zc)
@@ -469,22 +468,22 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
     tc2 = 0.0 if lock2 else cap2 * mode[M_DIR_C2]
     t_master = t_dmf
     if lock1 or lock2:
-        i_group = inertia[F2]
+        i_group = ws[WS_INERTIA + F2]
         t_group = t_master - tc1 - tc2
         if lock1:
-            i_group += inertia[C1]
-            t_group += torque[C1]
+            i_group += ws[WS_INERTIA + C1]
+            t_group += ws[WS_TORQUE + C1]
         if lock2:
-            i_group += inertia[C2]
-            t_group += torque[C2]
+            i_group += ws[WS_INERTIA + C2]
+            t_group += ws[WS_TORQUE + C2]
         alpha = t_group / i_group
         if lock1:
-            tc1 = inertia[C1] * alpha - torque[C1]
+            tc1 = ws[WS_INERTIA + C1] * alpha - ws[WS_TORQUE + C1]
         if lock2:
-            tc2 = inertia[C2] * alpha - torque[C2]
-    torque[F2] += t_master - tc1 - tc2
-    torque[C1] += tc1
-    torque[C2] += tc2
+            tc2 = ws[WS_INERTIA + C2] * alpha - ws[WS_TORQUE + C2]
+    ws[WS_TORQUE + F2] += t_master - tc1 - tc2
+    ws[WS_TORQUE + C1] += tc1
+    ws[WS_TORQUE + C2] += tc2
 
     # --- body, wheels, suspension, tyres --------------------------------------------------
     xb = y[Q + XB]
@@ -551,30 +550,30 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
         elif r_l < 0.5 * radius:
             r_l = 0.5 * radius
         v_t = (vwx + grade * vwz) * cgr
-        v_s = om[W0 + i] * r_l - v_t
+        v_s = y[OM + W0 + i] * r_l - v_t
         u = y[U + i]
         u_rate = deflection_rate(u, v_s, v_t, sigma)
         f_t, kappa = longitudinal_force(u, u_rate, v_t, f_normal, sigma, p[P_TAU_D], p[P_C1],
                                         p[P_C2], p[P_C3])
-        t_roll = rolling_resistance_force(p[P_FR], f_normal, om[W0 + i] * r_l,
+        t_roll = rolling_resistance_force(p[P_FR], f_normal, y[OM + W0 + i] * r_l,
                                           ROLLING_V_SMOOTH) * r_l
-        torque[W0 + i] += -f_t * r_l - t_roll
+        ws[WS_TORQUE + W0 + i] += -f_t * r_l - t_roll
         # brake: locked (holds whatever acts) or slipping at its capacity
-        t_other = torque[W0 + i]
+        t_other = ws[WS_TORQUE + W0 + i]
         if mode[M_LOCK_B + i] == 1:
             t_brake = t_other
         else:
             t_brake = bcap * mode[M_DIR_B + i]
-        torque[W0 + i] -= t_brake
+        ws[WS_TORQUE + W0 + i] -= t_brake
         # the calliper reacts on the knuckle: the body feels +t_brake about y (load transfer)
         my_body += t_brake
-        e_brake += t_brake * (om[W0 + i] - wb)
+        e_brake += t_brake * (y[OM + W0 + i] - wb)
         dy[V + WX + i] = (fcx + f_t * cgr + fsx) / mw
         dy[V + WZ + i] = (fcz + f_t * sgr + fsz) / mw - grav
         dy[U + i] = u_rate
         e_tyre_z -= fcx * vwx + fcz * vwz
         e_tyre_x += f_t * v_s
-        e_roll += t_roll * om[W0 + i]
+        e_roll += t_roll * y[OM + W0 + i]
         aux[A_SUSP + i] = f_up
         aux[A_LOAD + i] = f_normal
         aux[A_SLIP + i] = kappa
@@ -588,30 +587,29 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
     # --- rotational accelerations and the reaction on the powertrain housing -------------
     dl_int = 0.0
     for k in range(NR):
-        alpha_k = torque[k] / inertia[k]
-        dy[TH + k] = om[k]
+        alpha_k = ws[WS_TORQUE + k] / ws[WS_INERTIA + k]
+        dy[TH + k] = y[OM + k]
         dy[OM + k] = alpha_k
         if k < N_INTERNAL:
-            dl_int += _SIGN[k] * inertia[k] * alpha_k
+            dl_int += _SIGN[k] * ws[WS_INERTIA + k] * alpha_k
     m_react = -(t_hs0 + t_hs1) - dl_int
 
     # --- powertrain on its mounts (eqs. 6–12, 19–23) --------------------------------------
-    q_pt = y[Q + PX:Q + PX + 6]
-    v_pt = y[V + PX:V + PX + 6]
-    cg[0] = p[P_CGX]
-    cg[1] = p[P_CGY]
-    cg[2] = p[P_CGZ]
-    preload[0] = p[P_MF0]
-    preload[1] = p[P_MF1]
-    preload[2] = p[P_MF2]
-    fxm, fzm, mym, pdm, _ = mount_forces_rot(cpb, spb, cpt, spt, q_pt, v_pt, xb, zb, vxb,
-                                             vzb, wb, cg, ar[AR_MPOS], ar[AR_MK], ar[AR_MC],
-                                             preload, gen, p[P_MS_GAP], p[P_MS_K])
+    ws[WS_CG + 0] = p[P_CGX]
+    ws[WS_CG + 1] = p[P_CGY]
+    ws[WS_CG + 2] = p[P_CGZ]
+    ws[WS_PRELOAD + 0] = p[P_MF0]
+    ws[WS_PRELOAD + 1] = p[P_MF1]
+    ws[WS_PRELOAD + 2] = p[P_MF2]
+    fxm, fzm, mym, pdm, _ = mount_forces_rot(cpb, spb, cpt, spt, y, Q + PX, y, V + PX, xb, zb,
+                                             vxb, vzb, wb, ws, WS_CG, ar[AR_MPOS], ar[AR_MK],
+                                             ar[AR_MC], ws, WS_PRELOAD, ws, WS_GEN,
+                                             p[P_MS_GAP], p[P_MS_K])
     p_damp += pdm
     mp = p[P_MP]
-    gen[2] -= mp * grav
+    ws[WS_GEN + 2] -= mp * grav
     # free reciprocating force along the cylinder axis, which pitches with the powertrain
-    inst = p[P_E_INST] + q_pt[4]
+    inst = p[P_E_INST] + y[Q + PX + 4]
     ffx = f_free * math.sin(inst)
     ffz = f_free * math.cos(inst)
     rfx = p[P_E_FPX]
@@ -619,22 +617,22 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
     rfz = p[P_E_FPZ]
     jfx = -spt * rfx + cpt * rfz
     jfz = -cpt * rfx - spt * rfz
-    gen[0] += ffx
-    gen[2] += ffz
-    gen[3] += rfy * ffz
-    gen[4] += ffx * jfx + ffz * jfz
-    gen[5] += -rfy * ffx
-    gen[4] += m_react
+    ws[WS_GEN + 0] += ffx
+    ws[WS_GEN + 2] += ffz
+    ws[WS_GEN + 3] += rfy * ffz
+    ws[WS_GEN + 4] += ffx * jfx + ffz * jfz
+    ws[WS_GEN + 5] += -rfy * ffx
+    ws[WS_GEN + 4] += m_react
     ptinv = ar[AR_PTINV]
     for k in range(3):
-        dy[V + PX + k] = gen[k] / mp
-        dy[V + PRX + k] = (ptinv[k, 0] * gen[3] + ptinv[k, 1] * gen[4]
-                           + ptinv[k, 2] * gen[5])
+        dy[V + PX + k] = ws[WS_GEN + k] / mp
+        dy[V + PRX + k] = (ptinv[k, 0] * ws[WS_GEN + 3] + ptinv[k, 1] * ws[WS_GEN + 4]
+                           + ptinv[k, 2] * ws[WS_GEN + 5])
     # work of the free force at its point and of the housing reaction
-    vfx = v_pt[0] + v_pt[4] * jfx - v_pt[5] * rfy
-    vfz = v_pt[2] + v_pt[4] * jfz + v_pt[3] * rfy
+    vfx = y[V + PX + 0] + y[V + PX + 4] * jfx - y[V + PX + 5] * rfy
+    vfz = y[V + PX + 2] + y[V + PX + 4] * jfz + y[V + PX + 3] * rfy
     p_free = ffx * vfx + ffz * vfz
-    p_react = m_react * v_pt[4]
+    p_react = m_react * y[V + PX + 4]
 
     # --- body (eqs. 26, 29–32) ------------------------------------------------------------
     f_aero = p[P_CDA] * vxb * abs(vxb)
@@ -652,9 +650,9 @@ def rhs_ws(t: float, y: np.ndarray, dy: np.ndarray, aux: np.ndarray, mode: np.nd
     dy[PI_STATE] = pi_rate
 
     # --- energy integrals -----------------------------------------------------------------
-    dy[E_ENGINE] = te * om[F1]
-    dy[E_CLUTCH1] = tc1 * (om[F2] - om[C1])
-    dy[E_CLUTCH2] = tc2 * (om[F2] - om[C2])
+    dy[E_ENGINE] = te * y[OM + F1]
+    dy[E_CLUTCH1] = tc1 * (y[OM + F2] - y[OM + C1])
+    dy[E_CLUTCH2] = tc2 * (y[OM + F2] - y[OM + C2])
     dy[E_DAMPERS] = p_damp
     dy[E_TYRE_Z] = e_tyre_z
     dy[E_TYRE_X] = e_tyre_x

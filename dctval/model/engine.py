@@ -64,6 +64,45 @@ def mean_torque(omega: float, pedal: float, map_speed: np.ndarray, full_load: np
 
 
 @njit(cache=True)
+def interp_rows(x: float, table: np.ndarray, rx: int, ry: int) -> float:
+    """:func:`interp_table` of rows ``rx`` (abscissae) and ``ry`` of a 2-D ``table`` (kernel;
+    indexes the table in place, no row views)."""
+    n = table.shape[1]
+    if x <= table[rx, 0]:
+        return table[ry, 0]
+    if x >= table[rx, n - 1]:
+        return table[ry, n - 1]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if table[rx, mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    f = (x - table[rx, lo]) / (table[rx, hi] - table[rx, lo])
+    return table[ry, lo] + f * (table[ry, hi] - table[ry, lo])
+
+
+@njit(cache=True)
+def mean_torque_map(omega: float, pedal: float, engmap: np.ndarray, exponent: float) -> float:
+    """:func:`mean_torque` from the map rows (speed, full load, drag) of ``engmap`` (kernel)."""
+    p = min(max(pedal, 0.0), 1.0)
+    t_full = interp_rows(omega, engmap, 0, 1)
+    t_drag = interp_rows(omega, engmap, 0, 2)
+    return t_drag + (t_full - t_drag) * p**exponent
+
+
+@njit(cache=True)
+def harmonic_factor_rows(theta: float, harm: np.ndarray) -> float:
+    """:func:`harmonic_factor` from the rows (orders, amplitudes, phases) of ``harm``."""
+    s = 0.0
+    for k in range(harm.shape[1]):
+        s += harm[1, k] * math.sin(harm[0, k] * theta + harm[2, k])
+    return s
+
+
+@njit(cache=True)
 def harmonic_factor(theta: float, orders: np.ndarray, amplitudes: np.ndarray,
                     phases: np.ndarray) -> float:
     """:math:`\\sum_n A_n \\sin(n\\theta + \\phi_n)` [1] at crank angle ``theta`` [rad]."""

@@ -91,6 +91,26 @@ def mesh_stiffness(theta1: float, teeth: float, gamma: float, k_mean: float,
     return k, dk
 
 
+@njit(cache=True)
+def mesh_stiffness_row(theta1: float, teeth: float, gamma: float, k_mean: float,
+                       coeffs: np.ndarray, row: int) -> tuple[float, float]:
+    """:func:`mesh_stiffness` with the harmonics of row ``row`` of the 2-D ``coeffs`` (kernel;
+    indexes the table in place, no row view)."""
+    base = teeth * theta1 + gamma
+    c1 = math.cos(base)
+    s1 = math.sin(base)
+    c = c1
+    s = s1
+    k = k_mean
+    dk = 0.0
+    for i in range(coeffs.shape[1]):
+        lf = i + 1.0
+        k += coeffs[row, i] * c
+        dk -= coeffs[row, i] * lf * teeth * s
+        c, s = c * c1 - s * s1, s * c1 + c * s1
+    return k, dk
+
+
 def mesh_damping(k_mean: float, m1: float, m2: float, zeta: float) -> float:
     """Mesh damping c₁₂ [N·s/m] of eq. 5 from k̄ [N/m], equivalent masses [kg] and ζ [1]."""
     return 2.0 * zeta * math.sqrt(k_mean * m1 * m2 / (m1 + m2))

@@ -79,16 +79,17 @@ def mount_forces(q: np.ndarray, qd: np.ndarray, xb: float, zb: float, pb: float,
     """Mount forces on the powertrain and the body (numba kernel): :func:`mount_forces_rot`
     with cos/sin of the body pitch ``pb`` and of the powertrain pitch ``q[4]`` taken here (the
     model's right-hand side shares them with the corners and the free force)."""
-    return mount_forces_rot(math.cos(pb), math.sin(pb), math.cos(q[4]), math.sin(q[4]), q, qd,
-                            xb, zb, vxb, vzb, wb, cg, positions, stiffness, damping, preload,
-                            gen, stop_gap, stop_stiffness)
+    return mount_forces_rot(math.cos(pb), math.sin(pb), math.cos(q[4]), math.sin(q[4]), q, 0,
+                            qd, 0, xb, zb, vxb, vzb, wb, cg, 0, positions, stiffness, damping,
+                            preload, 0, gen, 0, stop_gap, stop_stiffness)
 
 
 @njit(cache=True)
-def mount_forces_rot(cb: float, sb: float, cp: float, sp: float, q: np.ndarray, qd: np.ndarray,
-                     xb: float, zb: float, vxb: float, vzb: float, wb: float, cg: np.ndarray,
-                     positions: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
-                     preload: np.ndarray, gen: np.ndarray, stop_gap: float,
+def mount_forces_rot(cb: float, sb: float, cp: float, sp: float, q: np.ndarray, iq: int,
+                     qd: np.ndarray, iv: int, xb: float, zb: float, vxb: float, vzb: float,
+                     wb: float, cg: np.ndarray, icg: int, positions: np.ndarray,
+                     stiffness: np.ndarray, damping: np.ndarray, preload: np.ndarray, ipre: int,
+                     gen: np.ndarray, ig: int, stop_gap: float,
                      stop_stiffness: float) -> tuple[float, float, float, float, float]:
     """Mount forces on the powertrain and the body (numba kernel).
 
@@ -113,6 +114,10 @@ def mount_forces_rot(cb: float, sb: float, cp: float, sp: float, q: np.ndarray, 
         axes fixed in the body.
     preload
         Static preload of each mount along the body's z axis [N] (3).
+    iq, iv, icg, ipre, ig
+        Offsets of the six coordinates in ``q`` and of the velocities in ``qd``, of the CG
+        offset in ``cg``, the preloads in ``preload`` and the generalised force in ``gen``
+        (the right-hand side passes its state and scratch vectors whole: no array views).
     stop_gap, stop_stiffness
         Progressive end stop of every mount axis: beyond |Δ| = ``stop_gap`` [m] a force
         k_e (|Δ| − gap)³ [N] (``stop_stiffness`` k_e [N/m³]) adds to the linear spring, with the
@@ -128,7 +133,7 @@ def mount_forces_rot(cb: float, sb: float, cp: float, sp: float, q: np.ndarray, 
         dissipated in the mount dampers [W] and the potential energy of the mounts [J].
     """
     for k in range(6):
-        gen[k] = 0.0
+        gen[ig + k] = 0.0
     fxb = 0.0
     fzb = 0.0
     myb = 0.0
@@ -138,24 +143,24 @@ def mount_forces_rot(cb: float, sb: float, cp: float, sp: float, q: np.ndarray, 
         rx = positions[i, 0]
         ry = positions[i, 1]
         rz = positions[i, 2]
-        sx = cg[0] + rx
-        sy = cg[1] + ry
-        sz = cg[2] + rz
+        sx = cg[icg + 0] + rx
+        sy = cg[icg + 1] + ry
+        sz = cg[icg + 2] + rz
         # mount point on the powertrain: R_y(θy) r + (θx, 0, θz) × r, and its rate
-        rpx = cp * rx + sp * rz - q[5] * ry
-        rpy = ry + q[5] * rx - q[3] * rz
-        rpz = -sp * rx + cp * rz + q[3] * ry
+        rpx = cp * rx + sp * rz - q[iq + 5] * ry
+        rpy = ry + q[iq + 5] * rx - q[iq + 3] * rz
+        rpz = -sp * rx + cp * rz + q[iq + 3] * ry
         jx = -sp * rx + cp * rz          # ∂r'/∂θy
         jz = -cp * rx - sp * rz
-        vrx = qd[4] * jx - qd[5] * ry
-        vry = qd[5] * rx - qd[3] * rz
-        vrz = qd[4] * jz + qd[3] * ry
-        dx = cg[0] + q[0] - xb + rpx
-        dy = cg[1] + q[1] + rpy
-        dz = cg[2] + q[2] - zb + rpz
-        ddx = qd[0] - vxb + vrx
-        ddy = qd[1] + vry
-        ddz = qd[2] - vzb + vrz
+        vrx = qd[iv + 4] * jx - qd[iv + 5] * ry
+        vry = qd[iv + 5] * rx - qd[iv + 3] * rz
+        vrz = qd[iv + 4] * jz + qd[iv + 3] * ry
+        dx = cg[icg + 0] + q[iq + 0] - xb + rpx
+        dy = cg[icg + 1] + q[iq + 1] + rpy
+        dz = cg[icg + 2] + q[iq + 2] - zb + rpz
+        ddx = qd[iv + 0] - vxb + vrx
+        ddy = qd[iv + 1] + vry
+        ddz = qd[iv + 2] - vzb + vrz
         bx = cb * dx - sb * dz - sx
         by = dy - sy
         bz = sb * dx + cb * dz - sz
@@ -164,7 +169,7 @@ def mount_forces_rot(cb: float, sb: float, cp: float, sp: float, q: np.ndarray, 
         vbz = sb * ddx + cb * ddz + wb * (bx + sx)
         fbx = -stiffness[i, 0] * bx - damping[i, 0] * vbx
         fby = -stiffness[i, 1] * by - damping[i, 1] * vby
-        fbz = preload[i] - stiffness[i, 2] * bz - damping[i, 2] * vbz
+        fbz = preload[ipre + i] - stiffness[i, 2] * bz - damping[i, 2] * vbz
         if stop_stiffness > 0.0:
             sx_f, sx_e = end_stop_force(bx, stop_gap, stop_stiffness)
             sy_f, sy_e = end_stop_force(by, stop_gap, stop_stiffness)
@@ -175,16 +180,16 @@ def mount_forces_rot(cb: float, sb: float, cp: float, sp: float, q: np.ndarray, 
             energy += sx_e + sy_e + sz_e
         pdiss += damping[i, 0] * vbx * vbx + damping[i, 1] * vby * vby + damping[i, 2] * vbz * vbz
         energy += (0.5 * (stiffness[i, 0] * bx * bx + stiffness[i, 1] * by * by
-                          + stiffness[i, 2] * bz * bz) - preload[i] * bz)
+                          + stiffness[i, 2] * bz * bz) - preload[ipre + i] * bz)
         fx = cb * fbx + sb * fbz
         fy = fby
         fz = -sb * fbx + cb * fbz
-        gen[0] += fx
-        gen[1] += fy
-        gen[2] += fz
-        gen[3] += ry * fz - rz * fy
-        gen[4] += fx * jx + fz * jz
-        gen[5] += rx * fy - ry * fx
+        gen[ig + 0] += fx
+        gen[ig + 1] += fy
+        gen[ig + 2] += fz
+        gen[ig + 3] += ry * fz - rz * fy
+        gen[ig + 4] += fx * jx + fz * jz
+        gen[ig + 5] += rx * fy - ry * fx
         fxb -= fx
         fzb -= fz
         myb += -fbx * (bz + sz) + fbz * (bx + sx)

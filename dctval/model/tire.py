@@ -283,8 +283,6 @@ def road_bound(x_w: float, road_x0: float, road_dx: float, road_z: np.ndarray,
     The interpolated profile never exceeds its samples, so the bound holds between them too.
     Level only away from the grid's ends (where the lookups return the end sample as is).
     """
-    window_max = window[0]
-    window_min = window[1]
     n = road_z.shape[0]
     i = int(math.floor((x_w - road_x0) / road_dx))
     half = width // 2 + 1
@@ -301,12 +299,12 @@ def road_bound(x_w: float, road_x0: float, road_dx: float, road_z: np.ndarray,
             if road_z[k] > h:
                 h = road_z[k]
         return h, False
-    h = window_max[a]
-    hb = window_max[b - width + 1]
+    h = window[0, a]
+    hb = window[0, b - width + 1]
     if hb > h:
         h = hb
-    lo = window_min[a]
-    lb = window_min[b - width + 1]
+    lo = window[1, a]
+    lb = window[1, b - width + 1]
     if lb < lo:
         lo = lb
     return h, (lo == h and a > 0 and b < n - 1)
