@@ -92,6 +92,29 @@ def _max_height(xa: float, xb: float, x0: float, dx: float, z: np.ndarray) -> fl
 
 
 @njit(cache=True, inline="always")
+def _lookup(x: float, x0: float, dx: float, z: np.ndarray, i_prev: int, dz_prev: float,
+            hs_prev: float) -> tuple[float, float, int, float]:
+    """:func:`~dctval.model.road.road_height_slope` (height, slope) and the grid segment (−1
+    beyond the ends) and its rise: in the segment ``i_prev`` of the previous lookup, its rise
+    ``dz_prev`` and slope ``hs_prev`` are reused (the same numbers, one division fewer)."""
+    u = (x - x0) / dx
+    n = z.shape[0]
+    if u <= 0.0:
+        return z[0], 0.0, -1, 0.0
+    if u >= n - 1:
+        return z[n - 1], 0.0, -1, 0.0
+    i = int(u)
+    f = u - i
+    if i == i_prev:
+        dz = dz_prev
+        hs = hs_prev
+    else:
+        dz = z[i + 1] - z[i]
+        hs = dz / dx
+    return z[i] + f * dz, hs, i, dz
+
+
+@njit(cache=True, inline="always")
 def _element_force(x_w: float, z_w: float, vx_w: float, vz_w: float, ca: float, sa: float,
                    radius: float, k_radial: float, c_radial: float, road_x0: float,
                    road_dx: float, road_z: np.ndarray, flat: bool,
@@ -104,11 +127,13 @@ def _element_force(x_w: float, z_w: float, vx_w: float, vz_w: float, ca: float, 
     """
     xt = x_w + radius * ca
     zt = z_w + radius * sa
+    seg = -1
+    dz = 0.0
     if flat:
         ht = h_flat
         hs = 0.0
     else:
-        ht, hs = road_height_slope(xt, road_x0, road_dx, road_z)
+        ht, hs, seg, dz = _lookup(xt, road_x0, road_dx, road_z, -1, 0.0, 0.0)
     if zt >= ht:
         return 0.0, 0.0, 0.0
     # g(d) = z_w + d*sa - h(x_w + d*ca): g(lo) >= 0 >= g(hi); Newton, kept in the bracket.
@@ -129,7 +154,7 @@ def _element_force(x_w: float, z_w: float, vx_w: float, vz_w: float, ca: float, 
             h = h_flat
             hs = 0.0
         else:
-            h, hs = road_height_slope(x_w + d * ca, road_x0, road_dx, road_z)
+            h, hs, seg, dz = _lookup(x_w + d * ca, road_x0, road_dx, road_z, seg, dz, hs)
         g = z_w + d * sa - h
         if g > 0.0:
             lo = d

@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
 from dctval.core.errors import InputError
-from dctval.model.road import make_road
+from dctval.model.road import make_road, road_height_slope
 from dctval.model.surfaces import SURFACES
 from dctval.model.tire import (
     contact_elements,
@@ -260,3 +261,132 @@ def test_fast_contact_is_bit_identical(road_class, grade):
             args = (x, h + R - depth, 0.3, -0.05, R, NT, KR, 500.0, road.x0, road.dx, road.z)
             fast = radial_spring_tire_fast(*args, hmax, width, directions)
             assert fast == radial_spring_tire(*args)
+
+
+# The contact kernel as it was before the speed work of issue 13 (one road lookup per Newton
+# iterate, the road maximum scanned sample by sample, the element directions by trig): the
+# optimised kernels must reproduce it bit for bit.
+@njit(inline="always")
+def _ref_max_height(xa: float, xb: float, x0: float, dx: float, z: np.ndarray) -> float:
+    h, _ = road_height_slope(xa, x0, dx, z)
+    hb, _ = road_height_slope(xb, x0, dx, z)
+    if hb > h:
+        h = hb
+    n = z.shape[0]
+    i0 = int(math.ceil((xa - x0) / dx))
+    i1 = int(math.floor((xb - x0) / dx))
+    if i0 < 0:
+        i0 = 0
+    if i1 > n - 1:
+        i1 = n - 1
+    for i in range(i0, i1 + 1):
+        if z[i] > h:
+            h = z[i]
+    return h
+
+
+@njit(inline="always")
+def _ref_element_force(x_w: float, z_w: float, vx_w: float, vz_w: float, ca: float, sa: float,
+                   radius: float, k_radial: float, c_radial: float, road_x0: float,
+                   road_dx: float, road_z: np.ndarray) -> tuple[float, float, float]:
+    xt = x_w + radius * ca
+    zt = z_w + radius * sa
+    ht, _ = road_height_slope(xt, road_x0, road_dx, road_z)
+    if zt >= ht:
+        return 0.0, 0.0, 0.0
+    lo = 0.0
+    hi = radius
+    d = radius
+    hs = 0.0
+    for _ in range(8):
+        h, hs = road_height_slope(x_w + d * ca, road_x0, road_dx, road_z)
+        g = z_w + d * sa - h
+        if g > 0.0:
+            lo = d
+        else:
+            hi = d
+        if abs(g) < 1e-10:
+            break
+        dg = sa - hs * ca
+        d_new = d - g / dg if dg < 0.0 else 0.5 * (lo + hi)
+        if not (lo < d_new < hi):
+            d_new = 0.5 * (lo + hi)
+        d = d_new
+    delta = radius - d
+    if delta <= 0.0:
+        return 0.0, 0.0, 0.0
+    denom = sa - hs * ca
+    rate = (vz_w - hs * vx_w) / denom if denom < 0.0 else 0.0
+    force = k_radial * delta + c_radial * rate
+    if force <= 0.0:
+        return 0.0, 0.0, delta
+    return -force * ca, -force * sa, delta
+
+
+@njit
+def _reference_tire(
+    x_w: float,
+    z_w: float,
+    vx_w: float,
+    vz_w: float,
+    radius: float,
+    n_elements: int,
+    k_radial: float,
+    c_radial: float,
+    road_x0: float,
+    road_dx: float,
+    road_z: np.ndarray,
+) -> tuple[float, float, float]:
+    fx = 0.0
+    fz = 0.0
+    deflection = 0.0
+    h_max = _ref_max_height(x_w - radius, x_w + radius, road_x0, road_dx, road_z)
+    if z_w - radius >= h_max:
+        return 0.0, 0.0, 0.0
+    dalpha = math.pi / n_elements
+    cd = math.cos(dalpha)
+    sd = math.sin(dalpha)
+    j0 = n_elements // 2
+    alpha0 = math.pi + (j0 + 0.5) * dalpha
+    for direction in (1, -1):
+        # cos/sin of alpha_j by rotation: two trig calls per direction, not two per element
+        if direction == 1:
+            ca = math.cos(alpha0)
+            sa = math.sin(alpha0)
+            count = n_elements - j0
+        else:
+            ca = math.cos(alpha0 - dalpha)
+            sa = math.sin(alpha0 - dalpha)
+            count = j0
+        step_s = sd * direction
+        for _j in range(count):
+            c_now = ca
+            s_now = sa
+            ca = c_now * cd - s_now * step_s
+            sa = s_now * cd + c_now * step_s
+            zt = z_w + radius * s_now
+            if zt >= h_max:
+                break
+            f = _ref_element_force(x_w, z_w, vx_w, vz_w, c_now, s_now, radius, k_radial, c_radial,
+                               road_x0, road_dx, road_z)
+            if f[2] > deflection:
+                deflection = f[2]
+            fx += f[0]
+            fz += f[1]
+    return fx, fz, deflection
+
+
+@pytest.mark.parametrize(("road_class", "grade"), [("I", 0.0), ("B", 0.08), ("E", 0.0)])
+def test_contact_matches_the_reference_kernel(road_class, grade):
+    road = make_road(road_class, length=30.0, x0=X0, dx=DX, seed=5, grade=grade)
+    width = window_width(R, road.dx)
+    hmax = window_maximum(road.z, width)
+    directions = element_directions(NT)
+    rng = np.random.default_rng(11)
+    for x in rng.uniform(X0 - 0.5, X0 + road.length + 0.5, 300):
+        h = float(road.height(x))
+        for depth in (0.0, 0.01, 0.03):
+            args = (x, h + R - depth, 0.4, 0.07, R, NT, KR, 500.0, road.x0, road.dx, road.z)
+            ref = _reference_tire(*args)
+            assert radial_spring_tire(*args) == ref
+            assert radial_spring_tire_fast(*args, hmax, width, directions) == ref
