@@ -47,7 +47,7 @@ import numpy as np
 from numba import njit
 
 from dctval.core.errors import DctvalError, InputError
-from dctval.model.engine import mean_torque_map
+from dctval.model.engine import map_torques, pedal_torque
 from dctval.model.layout import (
     P_CL_FMAX,
     P_CL_MUK,
@@ -176,8 +176,9 @@ def launch_controls(t: float, omega_e: float, pi_state: float, t_lock: float, p:
     else:
         w_target = idle + (p[P_WLAUNCH] - idle) * (1.0 - math.exp(-(t - t0) / p[P_TAUW]))
     err = w_target - omega_e
-    lo = mean_torque_map(omega_e, 0.0, engmap, p[P_E_PEXP])
-    hi = mean_torque_map(omega_e, max(pedal, IDLE_PEDAL), engmap, p[P_E_PEXP])
+    t_full, t_drag = map_torques(omega_e, engmap)
+    lo = pedal_torque(t_full, t_drag, 0.0, p[P_E_PEXP])
+    hi = pedal_torque(t_full, t_drag, max(pedal, IDLE_PEDAL), p[P_E_PEXP])
     t_pi = tc1 + p[P_E_KP] * err + p[P_E_KI] * pi_state
     pi_rate = err
     if t_pi > hi:
@@ -193,7 +194,7 @@ def launch_controls(t: float, omega_e: float, pi_state: float, t_lock: float, p:
         pi_rate = 0.0
     elif locked:
         pi_rate = 0.0
-        demand = mean_torque_map(omega_e, pedal, engmap, p[P_E_PEXP])
+        demand = pedal_torque(t_full, t_drag, pedal, p[P_E_PEXP])
         w = _clip01((t - t_lock) / p[P_TBLEND])
         t_em = t_pi + (demand - t_pi) * w
     else:

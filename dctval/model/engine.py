@@ -85,12 +85,41 @@ def interp_rows(x: float, table: np.ndarray, rx: int, ry: int) -> float:
 
 
 @njit(cache=True)
+def map_torques(omega: float, engmap: np.ndarray) -> tuple[float, float]:
+    """Full-load and drag torque [N·m] at ``omega`` [rad/s] from the rows (speed, full load,
+    drag) of ``engmap``: :func:`interp_table` of both curves with one search (kernel)."""
+    n = engmap.shape[1]
+    if omega <= engmap[0, 0]:
+        return engmap[1, 0], engmap[2, 0]
+    if omega >= engmap[0, n - 1]:
+        return engmap[1, n - 1], engmap[2, n - 1]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if engmap[0, mid] <= omega:
+            lo = mid
+        else:
+            hi = mid
+    f = (omega - engmap[0, lo]) / (engmap[0, hi] - engmap[0, lo])
+    return (engmap[1, lo] + f * (engmap[1, hi] - engmap[1, lo]),
+            engmap[2, lo] + f * (engmap[2, hi] - engmap[2, lo]))
+
+
+@njit(cache=True, inline="always")
+def pedal_torque(t_full: float, t_drag: float, pedal: float, exponent: float) -> float:
+    """:func:`mean_torque` from the curves' values at the speed (:func:`map_torques`): the
+    drag plus the pedal's share p^e of the span (p^1 taken as p: the same number, no pow)."""
+    p = min(max(pedal, 0.0), 1.0)
+    pe = p if exponent == 1.0 else p**exponent
+    return t_drag + (t_full - t_drag) * pe
+
+
+@njit(cache=True)
 def mean_torque_map(omega: float, pedal: float, engmap: np.ndarray, exponent: float) -> float:
     """:func:`mean_torque` from the map rows (speed, full load, drag) of ``engmap`` (kernel)."""
-    p = min(max(pedal, 0.0), 1.0)
-    t_full = interp_rows(omega, engmap, 0, 1)
-    t_drag = interp_rows(omega, engmap, 0, 2)
-    return t_drag + (t_full - t_drag) * p**exponent
+    t_full, t_drag = map_torques(omega, engmap)
+    return pedal_torque(t_full, t_drag, pedal, exponent)
 
 
 @njit(cache=True)

@@ -67,3 +67,19 @@ def test_torque_map_interpolates_and_is_monotone_in_pedal(engine):
     assert mean_torque(w, 1.0, ms, fl, dr, 1.0) == pytest.approx(0.5 * (fl[3] + fl[4]))
     values = [mean_torque(250.0, p, ms, fl, dr, 1.0) for p in np.linspace(0, 1, 11)]
     assert np.all(np.diff(values) > 0)
+
+
+@pytest.mark.parametrize("exponent", [1.0, 1.3])
+def test_map_kernels_match_mean_torque_bit_for_bit(exponent):
+    """The right-hand side's map kernels (one search for both curves, 2-D rows in place) give
+    exactly :func:`mean_torque`, inside and beyond the map."""
+    from dctval.model.engine import mean_torque_map
+
+    e = load_params().engine
+    engmap = np.ascontiguousarray(np.vstack([e.map_speed, e.full_load_torque, e.drag_torque]),
+                                  dtype=np.float64)
+    speeds = np.r_[np.linspace(engmap[0, 0] - 50.0, engmap[0, -1] + 50.0, 301), engmap[0]]
+    for w in speeds:
+        for pedal in (-0.1, 0.0, 0.12, 0.37, 1.0, 1.2):
+            assert mean_torque_map(w, pedal, engmap, exponent) == mean_torque(
+                w, pedal, engmap[0], engmap[1], engmap[2], exponent)
