@@ -335,7 +335,7 @@ def road_bound(x_w: float, road_x0: float, road_dx: float, road_z: np.ndarray,
     return h, (lo == h and a > 0 and b < n - 1)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def radial_spring_tire_fast(x_w: float, z_w: float, vx_w: float, vz_w: float, radius: float,
                             n_elements: int, k_radial: float, c_radial: float,
                             road_x0: float, road_dx: float, road_z: np.ndarray,
