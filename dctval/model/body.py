@@ -26,11 +26,14 @@ rolling resistance acts at each tyre (:mod:`dctval.model.resistance`).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
-from dctval.model.declare import Output, Param, Subsystem
+from dctval.core.errors import InputError
+from dctval.model.declare import Output, Param, ParamTable, Range, Subsystem
 from dctval.model.resistance import GRAVITY
 
 
@@ -125,6 +128,67 @@ def _body_signals(v) -> list:
     ]
 
 
+@dataclass(frozen=True)
+class BodyParams:
+    """Vehicle body (sprung mass without the powertrain), eqs. 26, 29–32.
+
+    Attributes
+    ----------
+    mass
+        Body mass m_b (with driver, without powertrain and wheels) [kg].
+    pitch_inertia
+        I_b about the body CG [kg·m²].
+    wheelbase
+        a + b [m].
+    cg_to_front
+        a: horizontal distance body CG → front axle [m].
+    cg_height
+        Body CG height above the road at rest [m].
+    sensor
+        Accelerometer position relative to the body CG (x, z) [m].
+    drag_coefficient, frontal_area, air_density
+        Aerodynamic drag C_d [1], A [m²], ρ [kg/m³].
+    rolling_resistance
+        f_r [1].
+    """
+
+    mass: float
+    pitch_inertia: float
+    wheelbase: float
+    cg_to_front: float
+    cg_height: float
+    sensor: tuple[float, ...]
+    drag_coefficient: float
+    frontal_area: float
+    air_density: float
+    rolling_resistance: float
+
+    _signed: ClassVar[tuple[str, ...]] = ("sensor",)
+
+    def validate(self, prefix: str, path: str | None) -> None:
+        """Cross-field checks of the table read from TOML (each key's range is checked first)."""
+        if not 0.0 < self.cg_to_front < self.wheelbase:
+            raise InputError(path, "cg_to_front must lie within the wheelbase",
+                             f"key {prefix}cg_to_front")
+
+
+#: The physical range of every key of ``[body]`` (:mod:`dctval.model.param_ranges`).
+BODY_RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "body.mass": Range(100.0, 20000.0, "kg", "sprung masses of cars and vans; 0 divides by "
+                       "zero, 1e30 turns the energies into NaN"),
+    "body.pitch_inertia": Range(10.0, 50000.0, "kg·m²", "pitch inertias of cars and vans; 0 "
+                                "divides by zero"),
+    "body.wheelbase": Range(1.0, 6.0, "m", "city cars to long vans"),
+    "body.cg_to_front": Range(0.05, 6.0, "m", "within the wheelbase"),
+    "body.cg_height": Range(0.1, 2.5, "m", "above the road"),
+    "body.sensor": Range(-5.0, 5.0, "m", "within the car"),
+    "body.drag_coefficient": Range(0.0, 2.0, "1", "cars 0.2–0.4"),
+    "body.frontal_area": Range(0.5, 15.0, "m²", "cars to vans"),
+    "body.air_density": Range(0.5, 1.5, "kg/m³", "sea level to 5000 m, -40 to +50 °C"),
+    "body.rolling_resistance": Range(0.0, 0.1, "1", "tyres on roads 0.006–0.05"),
+}
+
+
 #: The body's declaration (:mod:`dctval.model.declare`).
 BODY = Subsystem(
     "body", "body bounce, pitch and longitudinal motion, the accelerometer (eqs. 26, 29–32)",
@@ -145,7 +209,8 @@ BODY = Subsystem(
     derive=_body_derive, signals=_body_signals,
     kinetic=lambda v: (0.5 * v.p("P_MB") * (v.v("XB") ** 2 + v.v("ZB") ** 2)
                        + 0.5 * v.p("P_IB") * v.v("PB") ** 2),
-    potential=lambda v: v.p("P_G") * v.p("P_MB") * v.q("ZB"))
+    potential=lambda v: v.p("P_G") * v.p("P_MB") * v.q("ZB"),
+    tables=(ParamTable("body", BodyParams, BODY_RANGES),))
 
 
 def _suspension_signals(v) -> list:
@@ -188,6 +253,45 @@ def _suspension_potential(v) -> np.ndarray:
     return e
 
 
+@dataclass(frozen=True)
+class SuspensionParams:
+    """Four wheels on springs/dampers with longitudinal compliance (eqs. 25, 27, 28).
+
+    Attributes
+    ----------
+    unsprung_mass
+        (front, rear) mass per wheel [kg].
+    spring
+        (front, rear) vertical wheel rate k_z [N/m].
+    damper
+        (front, rear) vertical damping c_z [N·s/m].
+    longitudinal_stiffness
+        (front, rear) fore-aft compliance k_x [N/m].
+    longitudinal_damping
+        (front, rear) c_x [N·s/m].
+    """
+
+    unsprung_mass: tuple[float, ...]
+    spring: tuple[float, ...]
+    damper: tuple[float, ...]
+    longitudinal_stiffness: tuple[float, ...]
+    longitudinal_damping: tuple[float, ...]
+
+    _signed: ClassVar[tuple[str, ...]] = ()
+
+
+#: The physical range of every key of ``[suspension]`` (:mod:`dctval.model.param_ranges`).
+SUSPENSION_RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "suspension.unsprung_mass": Range(2.0, 500.0, "kg", "per corner; 0 divides by zero"),
+    "suspension.spring": Range(1e3, 1e6, "N/m", "corner springs 15–60 kN/m; 0 leaves the "
+                               "body unsupported"),
+    "suspension.damper": Range(0.0, 1e5, "N·s/m", "corner dampers"),
+    "suspension.longitudinal_stiffness": Range(1e3, 1e8, "N/m", "suspension bushings; 0 "
+                                               "leaves the wheel free fore and aft"),
+    "suspension.longitudinal_damping": Range(0.0, 1e6, "N·s/m", "bushing damping"),
+}
+
+
 #: The suspension's declaration (:mod:`dctval.model.declare`).
 SUSPENSION = Subsystem(
     "suspension", "four wheels on vertical and longitudinal springs and dampers (Fig. 8)",
@@ -205,4 +309,5 @@ SUSPENSION = Subsystem(
     ),
     outputs=(Output("A_SUSP", "N", "upward suspension force on the body per wheel", size=4),),
     signals=_suspension_signals, kinetic=_suspension_kinetic,
-    potential=_suspension_potential)
+    potential=_suspension_potential,
+    tables=(ParamTable("suspension", SuspensionParams, SUSPENSION_RANGES),))

@@ -27,9 +27,13 @@ a clutch", Proc. IMechE D 213 (1999) 245–258); organic dry facings are made wi
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 from numba import njit
 
-from dctval.model.declare import Energy, Output, Param, StickSlip, Subsystem
+from dctval.core.errors import InputError
+from dctval.model.declare import Energy, Output, Param, ParamTable, Range, StickSlip, Subsystem
 
 
 @njit(cache=True)
@@ -99,6 +103,102 @@ def _signals(v) -> list:
     ]
 
 
+@dataclass(frozen=True)
+class ClutchParams:
+    """The two dry clutches (odd = clutch 1, even = clutch 2).
+
+    Attributes
+    ----------
+    mu_kinetic, mu_static
+        Friction coefficients while slipping / the static limit when locked [1].
+    outer_radius, inner_radius
+        Friction lining radii [m]; effective radius 2/3·(r_o³ − r_i³)/(r_o² − r_i²).
+    surfaces
+        Friction surfaces per clutch [1].
+    max_normal_force
+        Largest clamp force the actuator can apply [N].
+    actuator_area
+        Effective area of the hydraulic actuator including its lever ratio [m²]: the clamp
+        force is (p − p_kiss)·area for an actuator pressure p [Pa].
+    kiss_pressure
+        Pressure that just overcomes the release springs [Pa].
+    disc_inertia
+        (clutch 1, clutch 2) disc (slave) inertias [kg·m²].
+    friction_slip_gradient
+        Relative change of the kinetic friction coefficient per ``friction_reference_slip``
+        of slip speed [1] (:func:`~dctval.model.clutch.friction_coefficient`; < 0 is the root
+        of judder).
+    friction_reference_slip
+        Slip speed at which ``mu_kinetic`` holds [rad/s].
+    """
+
+    mu_kinetic: float
+    mu_static: float
+    outer_radius: float
+    inner_radius: float
+    surfaces: int
+    max_normal_force: float
+    actuator_area: float
+    kiss_pressure: float
+    disc_inertia: tuple[float, ...]
+    friction_slip_gradient: float
+    friction_reference_slip: float
+
+    _signed: ClassVar[tuple[str, ...]] = ("friction_slip_gradient",)
+
+    @property
+    def effective_radius(self) -> float:
+        """Effective friction radius [m] (uniform pressure)."""
+        ro, ri = self.outer_radius, self.inner_radius
+        return 2.0 / 3.0 * (ro**3 - ri**3) / (ro**2 - ri**2)
+
+    def clamp_force(self, pressure):
+        """Clamp force [N] for actuator pressure(s) [Pa] (0 below the kiss pressure)."""
+        import numpy as np
+
+        return np.maximum(np.asarray(pressure, dtype=float) - self.kiss_pressure, 0.0) * (
+            self.actuator_area)
+
+    def pressure(self, normal_force):
+        """Actuator pressure [Pa] that gives the clamp force(s) [N] (0 for an open clutch)."""
+        import numpy as np
+
+        f = np.asarray(normal_force, dtype=float)
+        return np.where(f > 0.0, f / self.actuator_area + self.kiss_pressure, 0.0)
+
+    def capacity(self, normal_force: float, static: bool = False) -> float:
+        """Friction torque capacity μ·F·R_eff·z [N·m] for a clamp force [N]."""
+        mu = self.mu_static if static else self.mu_kinetic
+        return mu * normal_force * self.effective_radius * self.surfaces
+
+    def validate(self, prefix: str, path: str | None) -> None:
+        """Cross-field checks of the table read from TOML (each key's range is checked first)."""
+        if not self.inner_radius < self.outer_radius:
+            raise InputError(path, "inner_radius must be below outer_radius",
+                             f"key {prefix}inner_radius")
+        if self.mu_static < self.mu_kinetic:
+            raise InputError(path, "mu_static must be ≥ mu_kinetic", f"key {prefix}mu_static")
+
+
+#: The physical range of every key of ``[clutch]`` (:mod:`dctval.model.param_ranges`).
+RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "clutch.mu_kinetic": Range(0.02, 1.0, "1", "wet 0.05–0.14, dry 0.2–0.4 (FIELD_NOTES); 0 "
+                               "has no capacity and divides by zero"),
+    "clutch.mu_static": Range(0.02, 1.0, "1", "as mu_kinetic"),
+    "clutch.outer_radius": Range(0.03, 0.3, "m", "car and van clutches 60–600 mm"),
+    "clutch.inner_radius": Range(0.01, 0.3, "m", "below the outer radius"),
+    "clutch.surfaces": Range(1, 30, "1", "dry single plate 2, wet multi-plate up to ~20"),
+    "clutch.max_normal_force": Range(100.0, 1e5, "N", "clamp forces of car clutches"),
+    "clutch.actuator_area": Range(1e-5, 0.1, "m²", "an actuator piston; 0 divides by zero"),
+    "clutch.kiss_pressure": Range(0.0, 2e6, "Pa", "0–20 bar"),
+    "clutch.disc_inertia": Range(1e-4, 0.5, "kg·m²", "clutch discs; 0 divides by zero"),
+    "clutch.friction_slip_gradient": Range(-0.5, 0.5, "1", "μ changes by a few % per "
+                                           "reference slip; beyond ±50 % no lining"),
+    "clutch.friction_reference_slip": Range(0.1, 1000.0, "rad/s", "the slip where "
+                                            "mu_kinetic holds; 0 divides by zero"),
+}
+
+
 #: The clutches' declaration (:mod:`dctval.model.declare`): two stick–slip elements between
 #: the clutch master F2 and the discs C1, C2.
 SUBSYSTEM = Subsystem(
@@ -132,4 +232,5 @@ SUBSYSTEM = Subsystem(
         StickSlip("C2", "F2", "C2", "A_TC2", "A_CAP2", "E_CLUTCH2", "P_I_F2", "P_I_C2",
                   in_step=True),
     ),
-    signals=_signals)
+    signals=_signals,
+    tables=(ParamTable("clutch", ClutchParams, RANGES),))

@@ -7,9 +7,22 @@ neither imports the other's importer (no import cycle).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 import numpy as np
 
-from dctval.model.declare import Array, Energy, Output, Param, State, StickSlip, Subsystem
+from dctval.model.declare import (
+    Array,
+    Energy,
+    Output,
+    Param,
+    ParamTable,
+    Range,
+    State,
+    StickSlip,
+    Subsystem,
+)
 
 
 def _derive(ctx) -> dict:
@@ -58,6 +71,92 @@ _DRIVER = (
     ("P_ASR_GAIN", "N·m·s/m", "traction_gain"),
 )
 
+_TIME = Range(1e-3, 10.0, "s", "a driver's or a TCU's time scale; 0 divides by zero")
+
+
+@dataclass(frozen=True)
+class DriverParams:
+    """Default launch strategy (see :mod:`dctval.model.control`).
+
+    Attributes
+    ----------
+    launch_delay
+        Pedal onset after the start of the simulation [s].
+    pedal
+        Launch pedal position [1].
+    pedal_rise
+        Time of the pedal ramp 0 → ``pedal`` [s].
+    pedal_after_lockup
+        Pedal the driver settles to after clutch lock-up [1].
+    pedal_settle
+        Time of that change [s].
+    launch_speed
+        Engine speed the speed controller holds while the clutch slips [rad/s].
+    speed_time_constant
+        Time constant of the engine-speed target idle → launch speed [s].
+    clutch_kiss_torque
+        Clutch-1 torque at pedal onset [N·m].
+    clutch_ramp_rate
+        Clutch-1 torque ramp [N·m/s].
+    clutch_launch_torque
+        Clutch-1 torque at the end of the ramp, held until lock-up [N·m].
+    clutch_clamp_time
+        Time to full clamp after lock-up [s].
+    torque_blend_time
+        Engine torque blend from speed control to pedal demand after lock-up [s].
+    brake_torque
+        Holding brake torque per wheel before launch [N·m].
+    brake_release
+        Brake release ramp from pedal onset [s].
+    traction_slip
+        Traction control (ASR): driven-wheel slip over the non-driven wheels' speed above
+        which it cuts the engine torque [1] (plus :data:`~dctval.model.control.ASR_MARGIN`).
+    traction_gain
+        Engine torque cut per m/s of driven-wheel speed above that threshold [N·m·s/m];
+        0 switches traction control off.
+    """
+
+    launch_delay: float
+    pedal: float
+    pedal_rise: float
+    pedal_after_lockup: float
+    pedal_settle: float
+    launch_speed: float
+    speed_time_constant: float
+    clutch_kiss_torque: float
+    clutch_ramp_rate: float
+    clutch_launch_torque: float
+    clutch_clamp_time: float
+    torque_blend_time: float
+    brake_torque: float
+    brake_release: float
+    traction_slip: float
+    traction_gain: float
+
+    _signed: ClassVar[tuple[str, ...]] = ()
+
+
+#: The physical range of every key of ``[driver]`` (:mod:`dctval.model.param_ranges`).
+RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "driver.launch_delay": Range(0.0, 60.0, "s", "pedal onset within the run"),
+    "driver.pedal": Range(0.0, 1.0, "1", "a pedal position"),
+    "driver.pedal_rise": _TIME,
+    "driver.pedal_after_lockup": Range(0.0, 1.0, "1", "a pedal position"),
+    "driver.pedal_settle": Range(1e-3, 30.0, "s", "0 divides by zero"),
+    "driver.launch_speed": Range(30.0, 1000.0, "rad/s", "300–9500 rpm"),
+    "driver.speed_time_constant": _TIME,
+    "driver.clutch_kiss_torque": Range(0.0, 5000.0, "N·m", "a clutch torque"),
+    "driver.clutch_ramp_rate": Range(1.0, 1e5, "N·m/s", "0 never closes the clutch"),
+    "driver.clutch_launch_torque": Range(0.0, 5000.0, "N·m", "a clutch torque"),
+    "driver.clutch_clamp_time": _TIME,
+    "driver.torque_blend_time": _TIME,
+    "driver.brake_torque": Range(0.0, 20000.0, "N·m", "per wheel"),
+    "driver.brake_release": _TIME,
+    "driver.traction_slip": Range(0.0, 1.0, "1", "a slip ratio"),
+    "driver.traction_gain": Range(0.0, 1e4, "N·m·s/m", "0 switches traction control off"),
+}
+
+
 #: The launch strategy's declaration: driver, engine speed controller, replay, brakes.
 SUBSYSTEM = Subsystem(
     "control", "launch strategy (driver, TCU launch, idle controller), replay, traction "
@@ -85,4 +184,5 @@ SUBSYSTEM = Subsystem(
     elements=tuple(
         StickSlip(f"B{i}", f"W{i}", None, f"A_TOTHER[{i}]", "A_BCAP", "E_BRAKE", "P_I_W",
                   None, in_step=False) for i in range(4)),
-    derive=_derive, signals=_signals)
+    derive=_derive, signals=_signals,
+    tables=(ParamTable("driver", DriverParams, RANGES),))

@@ -165,6 +165,58 @@ class StickSlip:
 
 
 @dataclass(frozen=True)
+class Range:
+    """A closed interval ``lo ≤ value ≤ hi`` in the parameter's SI unit (a physical range of
+    :mod:`dctval.model.param_ranges`).
+
+    Attributes
+    ----------
+    lo, hi
+        The limits [unit].
+    unit
+        The SI unit, as in the parameter's docstring.
+    why
+        Where the limits come from, in a few words.
+    """
+
+    lo: float
+    hi: float
+    unit: str
+    why: str
+
+    def __contains__(self, value: float) -> bool:
+        return self.lo <= value <= self.hi
+
+    def text(self) -> str:
+        """``"0.02 … 1 [1]"``."""
+        return f"{self.lo:g} … {self.hi:g} [{self.unit}]"
+
+
+@dataclass(frozen=True)
+class ParamTable:
+    """A table of the parameter TOML (a field of :class:`~dctval.model.params.VehicleParams`)
+    a subsystem declares.
+
+    Attributes
+    ----------
+    name
+        The table name (``[clutch]``) and the field of ``VehicleParams``.
+    cls
+        Its frozen dataclass: units in its docstring, ``_signed`` the fields that may be
+        negative, an optional ``validate(prefix, path)`` with the cross-field checks one key's
+        range cannot express (raising :class:`~dctval.core.errors.InputError`); a field typed
+        as a dataclass is a sub-table (``[gears.first]``).
+    ranges
+        The physical range of every key, ``"name.key"`` → :class:`Range` (or a tuple of them,
+        one per list element); a sub-table's keys as ``"name.*.key"``.
+    """
+
+    name: str
+    cls: type
+    ranges: Mapping[str, Range | tuple[Range, ...]]
+
+
+@dataclass(frozen=True)
 class Subsystem:
     """The declaration of one model subsystem (see the module docstring)."""
 
@@ -176,6 +228,9 @@ class Subsystem:
     energy: tuple[Energy, ...] = ()
     arrays: tuple[Array, ...] = ()
     elements: tuple[StickSlip, ...] = ()
+    #: the parameter tables this subsystem owns (its dataclass and ranges): each becomes a
+    #: field of ``VehicleParams`` and a table of the preset
+    tables: tuple[ParamTable, ...] = ()
     #: ``derive(ctx) -> {slot name: value}``: the derived ``P_*`` slots and the ``AR_*`` arrays
     #: of this subsystem, and extras of the packed model (``"inertia"`` …)
     derive: Callable[[PackContext], Mapping[str, Any]] | None = None

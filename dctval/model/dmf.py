@@ -20,11 +20,14 @@ dual mass flywheel", American Control Conference 2009.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
-from dctval.model.declare import Param, Subsystem
+from dctval.core.errors import InputError
+from dctval.model.declare import Param, ParamTable, Range, Subsystem
 
 
 @njit(cache=True)
@@ -79,6 +82,67 @@ def _signals(v) -> list:
     return [("dmf_twist", v.th("F1") - v.th("F2"), "rad")]
 
 
+@dataclass(frozen=True)
+class DMFParams:
+    """Dual-mass flywheel (paper eq. 2, Fig. 1): three-stage stiffness with an end stop.
+
+    Attributes
+    ----------
+    primary_inertia
+        I_f1 [kg·m²] (engine side, with the starter ring).
+    secondary_inertia
+        I_f2 [kg·m²] (with the dual-clutch housing: the clutch master side).
+    stiffness
+        Stage stiffnesses K₂ = (k₁, k₂, k_stop) [N·m/rad].
+    stage_angles
+        Twist where stage 2 and the end stop begin (φ₁, φ₂) [rad].
+    damping
+        C₂ [N·m·s/rad].
+    hysteresis_torque
+        Friction torque of the arc springs in their guides [N·m]: the hysteresis of the DMF's
+        torque–twist curve (:func:`~dctval.model.dmf.dmf_hysteresis_torque`).
+    hysteresis_speed
+        Twist rate over which that friction reverses (tanh width) [rad/s].
+    """
+
+    primary_inertia: float
+    secondary_inertia: float
+    stiffness: tuple[float, ...]
+    stage_angles: tuple[float, ...]
+    damping: float
+    hysteresis_torque: float
+    hysteresis_speed: float
+
+    _signed: ClassVar[tuple[str, ...]] = ()
+
+    def validate(self, prefix: str, path: str | None) -> None:
+        """Cross-field checks of the table read from TOML (each key's range is checked first)."""
+        if len(self.stiffness) != 3 or len(self.stage_angles) != 2:
+            raise InputError(path, "the DMF needs 3 stiffnesses and 2 stage angles",
+                             f"key {prefix}stiffness")
+        if not 0.0 < self.stage_angles[0] < self.stage_angles[1]:
+            raise InputError(path, "stage angles must satisfy 0 < φ₁ < φ₂",
+                             f"key {prefix}stage_angles")
+
+
+#: The physical range of every key of ``[dmf]`` (:mod:`dctval.model.param_ranges`).
+RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "dmf.primary_inertia": Range(0.01, 2.0, "kg·m²", "flywheel primary 0.05–0.3 kg·m²; 0 "
+                                 "divides by zero"),
+    "dmf.secondary_inertia": Range(0.005, 2.0, "kg·m²", "flywheel secondary with the clutch "
+                                   "housing; 0 divides by zero"),
+    "dmf.stiffness": Range(1.0, 1e6, "N·m/rad", "arc springs to the end stop; 0 leaves the "
+                           "engine unconnected"),
+    "dmf.stage_angles": Range(1e-3, math.pi, "rad", "within half a turn"),
+    "dmf.damping": Range(0.0, 1000.0, "N·m·s/rad", "viscous equivalent of the arc springs' "
+                         "friction"),
+    "dmf.hysteresis_torque": Range(0.0, 200.0, "N·m", "arc-spring friction, a few to ~30 N·m "
+                                   "(0: none)"),
+    "dmf.hysteresis_speed": Range(1e-3, 100.0, "rad/s", "tanh width of the friction "
+                                  "reversal; 0 divides by zero"),
+}
+
+
 #: The dual-mass flywheel's declaration (:mod:`dctval.model.declare`).
 SUBSYSTEM = Subsystem(
     "dmf", "dual-mass flywheel: three-stage arc spring, damping, hysteresis (eq. 2)",
@@ -97,4 +161,5 @@ SUBSYSTEM = Subsystem(
     potential=lambda v: np.array([dmf_spring_energy(x, v.p("P_DMF_K1"), v.p("P_DMF_K2"),
                                                     v.p("P_DMF_K3"), v.p("P_DMF_PHI1"),
                                                     v.p("P_DMF_PHI2"))
-                                  for x in v.th("F1") - v.th("F2")]))
+                                  for x in v.th("F1") - v.th("F2")]),
+    tables=(ParamTable("dmf", DMFParams, RANGES),))

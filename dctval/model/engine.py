@@ -22,11 +22,14 @@ paper's ref. 27) for the harmonic form; any combustion-engine text for the crank
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
-from dctval.model.declare import Array, Energy, Output, Param, Subsystem
+from dctval.core.errors import InputError
+from dctval.model.declare import Array, Energy, Output, Param, ParamTable, Range, Subsystem
 
 
 @njit(cache=True)
@@ -184,6 +187,118 @@ def _signals(v) -> list:
     ]
 
 
+_ANGLE = Range(-100.0, 100.0, "rad", "an angle; beyond ±100 rad it is a typo")
+
+
+@dataclass(frozen=True)
+class EngineParams:
+    """Engine (paper eq. 1): mean torque map, firing harmonics, crank-slider inertia.
+
+    Attributes
+    ----------
+    inertia
+        Crank train inertia (crankshaft, rods' rotating part, pulley) [kg·m²].
+    idle_speed
+        Idle speed [rad/s].
+    map_speed
+        Speeds of the torque map [rad/s], increasing.
+    full_load_torque
+        Full-load mean torque at ``map_speed`` [N·m].
+    drag_torque
+        Motored (zero-pedal) mean torque at ``map_speed`` [N·m], ≤ 0.
+    pedal_exponent
+        Shape of the part-load map: T = T_drag + (T_full − T_drag)·pedal^exponent [1].
+    harmonic_orders
+        Orders n of the gas-torque harmonics (2 = firing order of a 4-cylinder 4-stroke) [1].
+    harmonic_amplitudes
+        A_n relative to the mean torque [1].
+    harmonic_phases
+        φ_n [rad].
+    cylinders
+        Number of cylinders (inline, 4-stroke).
+    reciprocating_mass
+        Oscillating mass per cylinder (piston, pin, rod small end) m₂ [kg].
+    crank_radius
+        Crank radius r [m].
+    rod_ratio
+        λ = r / l [1].
+    installation_angle
+        Tilt of the cylinder axis from vertical in the x–z plane [rad] (θ of eq. 20).
+    force_point
+        Where the free reciprocating forces act, relative to the powertrain CG (x, y, z) [m]
+        (centre between cylinders 2 and 3; A of eq. 20 is its lateral offset).
+    speed_kp
+        Engine speed controller proportional gain [N·m·s/rad].
+    speed_ki
+        Integral gain [N·m/rad].
+    """
+
+    inertia: float
+    idle_speed: float
+    map_speed: tuple[float, ...]
+    full_load_torque: tuple[float, ...]
+    drag_torque: tuple[float, ...]
+    pedal_exponent: float
+    harmonic_orders: tuple[float, ...]
+    harmonic_amplitudes: tuple[float, ...]
+    harmonic_phases: tuple[float, ...]
+    cylinders: int
+    reciprocating_mass: float
+    crank_radius: float
+    rod_ratio: float
+    installation_angle: float
+    force_point: tuple[float, ...]
+    speed_kp: float
+    speed_ki: float
+
+    _signed: ClassVar[tuple[str, ...]] = ("drag_torque", "harmonic_phases", "installation_angle",
+                                          "force_point")
+
+    def validate(self, prefix: str, path: str | None) -> None:
+        """Cross-field checks of the table read from TOML (each key's range is checked first)."""
+        n = len(self.map_speed)
+        if n < 2 or len(self.full_load_torque) != n or len(self.drag_torque) != n:
+            raise InputError(path, "map_speed, full_load_torque and drag_torque need the same "
+                             "length ≥ 2", f"key {prefix}map_speed")
+        if any(b <= a for a, b in zip(self.map_speed, self.map_speed[1:])):
+            raise InputError(path, "map_speed must increase", f"key {prefix}map_speed")
+        if not (len(self.harmonic_orders) == len(self.harmonic_amplitudes)
+                == len(self.harmonic_phases)):
+            raise InputError(path, "harmonic_orders, harmonic_amplitudes and harmonic_phases "
+                             "need the same length", f"key {prefix}harmonic_orders")
+        if not self.rod_ratio < 1.0:
+            raise InputError(path, "rod_ratio r/l must be < 1", f"key {prefix}rod_ratio")
+        if len(self.force_point) != 3:
+            raise InputError(path, "force_point needs (x, y, z)", f"key {prefix}force_point")
+
+
+#: The physical range of every key of ``[engine]`` (:mod:`dctval.model.param_ranges`).
+RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "engine.inertia": Range(0.01, 2.0, "kg·m²", "crank trains 0.02–0.3 kg·m²; 0 divides by "
+                            "zero"),
+    "engine.idle_speed": Range(30.0, 200.0, "rad/s", "idle 300–1900 rpm"),
+    "engine.map_speed": Range(0.0, 1500.0, "rad/s", "0 to 14 000 rpm"),
+    "engine.full_load_torque": Range(0.0, 5000.0, "N·m", "car and van engines up to a few "
+                                     "kN·m"),
+    "engine.drag_torque": Range(-1000.0, 0.0, "N·m", "motored friction opposes rotation"),
+    "engine.pedal_exponent": Range(0.1, 10.0, "1", "a part-load map shape"),
+    "engine.harmonic_orders": Range(0.5, 24.0, "1", "half order to order 24 (12 cylinders)"),
+    "engine.harmonic_amplitudes": Range(0.0, 10.0, "1", "gas torque harmonics relative to the "
+                                        "mean (paper eq. 20: 1.3)"),
+    "engine.harmonic_phases": _ANGLE,
+    "engine.cylinders": Range(1, 16, "1", "1 to 16 cylinders"),
+    "engine.reciprocating_mass": Range(0.0, 10.0, "kg", "piston, pin and rod small end per "
+                                       "cylinder"),
+    "engine.crank_radius": Range(0.005, 0.2, "m", "half the stroke of a car or van engine"),
+    "engine.rod_ratio": Range(0.1, 0.5, "1", "λ = r/l of real crank trains 0.25–0.35"),
+    "engine.installation_angle": Range(-math.pi / 2, math.pi / 2, "rad", "cylinder tilt "
+                                       "within ±90°"),
+    "engine.force_point": Range(-3.0, 3.0, "m", "within the powertrain"),
+    "engine.speed_kp": Range(0.0, 100.0, "N·m·s/rad", "speed controller gain"),
+    "engine.speed_ki": Range(0.0, 1000.0, "N·m/rad", "speed controller gain"),
+}
+
+
 #: The engine's declaration (:mod:`dctval.model.declare`).
 SUBSYSTEM = Subsystem(
     "engine", "mean torque map, firing harmonics, crank-slider inertia (eq. 1)",
@@ -215,4 +330,5 @@ SUBSYSTEM = Subsystem(
         Array("AR_ENGMAP", "map speed [rad/s], full-load and drag torque [N·m]"),
         Array("AR_HARM", "harmonic orders [1], amplitudes [1], phases [rad]"),
     ),
-    derive=_derive, signals=_signals)
+    derive=_derive, signals=_signals,
+    tables=(ParamTable("engine", EngineParams, RANGES),))

@@ -33,11 +33,14 @@ The mesh force on the line of action is F = k(θ₁) δ + c δ̇ with the mesh d
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
-from dctval.model.declare import Array, Energy, Output, Param, Subsystem
+from dctval.core.errors import InputError
+from dctval.model.declare import Array, Energy, Output, Param, ParamTable, Range, Subsystem
 
 
 def mesh_stiffness_coefficients(k_single: float, contact_ratio: float,
@@ -153,6 +156,112 @@ def _potential(v) -> np.ndarray:
     return e
 
 
+_ANGLE = Range(-100.0, 100.0, "rad", "an angle; beyond ±100 rad it is a typo")
+_INERTIA_SHAFT = Range(1e-4, 1.0, "kg·m²", "shafts and gears of a car transmission "
+                       "(Simscape 0.0009–0.008); 0 divides by zero")
+
+
+@dataclass(frozen=True)
+class MeshParams:
+    """One gear mesh (paper eqs. 3–5).
+
+    Attributes
+    ----------
+    teeth_pinion, teeth_wheel
+        Z₁, Z₂ [1]; the ratio is Z₂/Z₁.
+    pinion_radius
+        Base radius of the pinion [m]; the wheel's is pinion_radius·Z₂/Z₁.
+    single_tooth_stiffness
+        k_s [N/m].
+    contact_ratio
+        Transverse contact ratio ε_α (1 < ε_α < 2) [1].
+    damping_ratio
+        ζ of eq. 5 [1].
+    harmonics
+        Number of Fourier terms of the stiffness [1].
+    phase
+        γ₁₂ [rad].
+    """
+
+    teeth_pinion: int
+    teeth_wheel: int
+    pinion_radius: float
+    single_tooth_stiffness: float
+    contact_ratio: float
+    damping_ratio: float
+    harmonics: int
+    phase: float
+
+    _signed: ClassVar[tuple[str, ...]] = ("phase",)
+
+    @property
+    def ratio(self) -> float:
+        """Speed ratio Z₂/Z₁ [1]."""
+        return self.teeth_wheel / self.teeth_pinion
+
+    @property
+    def wheel_radius(self) -> float:
+        """Base radius of the wheel [m]."""
+        return self.pinion_radius * self.ratio
+
+    def validate(self, prefix: str, path: str | None) -> None:
+        """Cross-field checks of the table read from TOML (each key's range is checked first)."""
+        if not 1.0 < self.contact_ratio < 2.0:
+            raise InputError(path, f"contact_ratio must lie in (1, 2), got {self.contact_ratio}",
+                             f"key {prefix}contact_ratio")
+
+
+@dataclass(frozen=True)
+class GearParams:
+    """The gear train of Fig. 6: 1st on clutch 1, 2nd pre-selected on clutch 2, two final drives.
+
+    Attributes
+    ----------
+    first, second
+        The engaged 1st and pre-selected 2nd gear meshes (input shaft → output shaft).
+    third
+        3rd gear on input shaft 1 → output shaft 1 (selected by the synchroniser when the
+        shift strategy pre-selects it, :mod:`dctval.model.shift`).
+    final1, final2
+        Final-drive meshes of output shafts 1 and 2 onto the differential ring gear.
+    input_inertia
+        (input shaft 1, input shaft 2) with their pinions [kg·m²].
+    output_inertia
+        (output shaft 1, output shaft 2) with their gear wheels [kg·m²].
+    differential_inertia
+        Ring gear and differential [kg·m²].
+    """
+
+    first: MeshParams
+    second: MeshParams
+    third: MeshParams
+    final1: MeshParams
+    final2: MeshParams
+    input_inertia: tuple[float, ...]
+    output_inertia: tuple[float, ...]
+    differential_inertia: float
+
+    _signed: ClassVar[tuple[str, ...]] = ()
+
+
+#: The physical range of every key of ``[gears]`` (:mod:`dctval.model.param_ranges`).
+RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "gears.*.teeth_pinion": Range(5, 200, "1", "real pinions"),
+    "gears.*.teeth_wheel": Range(5, 300, "1", "real gear wheels"),
+    "gears.*.pinion_radius": Range(0.005, 0.3, "m", "base radii of car gears"),
+    "gears.*.single_tooth_stiffness": Range(1e6, 1e10, "N/m", "mesh stiffness ~1e8 N/m "
+                                            "(FIELD_NOTES); 0 disconnects the gear"),
+    "gears.*.contact_ratio": Range(1.0, 2.0, "1", "spur and helical gears"),
+    "gears.*.damping_ratio": Range(0.0, 1.0, "1", "mesh damping 0.03–0.17 (paper)"),
+    "gears.*.harmonics": Range(1, 64, "1", "Fourier terms of eq. 3"),
+    "gears.*.phase": _ANGLE,
+    "gears.input_inertia": _INERTIA_SHAFT,
+    "gears.output_inertia": _INERTIA_SHAFT,
+    "gears.differential_inertia": Range(1e-3, 5.0, "kg·m²", "ring gear and case; 0 divides "
+                                        "by zero"),
+}
+
+
 #: The gear meshes' declaration (:mod:`dctval.model.declare`).
 SUBSYSTEM = Subsystem(
     "gears", "gear meshes with time-varying stiffness (eqs. 3–5), shafts and differential",
@@ -169,4 +278,5 @@ SUBSYSTEM = Subsystem(
     arrays=(Array("AR_MESH", "mesh rows: r_p, r_w [m], z [1], γ [rad], k̄ [N/m], c [N·s/m]"),
             Array("AR_MESHCOEF", "mesh stiffness harmonics [N/m] per row")),
     derive=_derive, potential=_potential,
-    signals=lambda v: [("mesh1_force", v.aux("A_MESH1"), "N")])
+    signals=lambda v: [("mesh1_force", v.aux("A_MESH1"), "N")],
+    tables=(ParamTable("gears", GearParams, RANGES),))

@@ -29,11 +29,13 @@ cylinder axis in the x–z plane. The moments follow from r × F rather than the
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
-from dctval.model.declare import Array, Energy, Output, Param, Subsystem
+from dctval.model.declare import Array, Energy, Output, Param, ParamTable, Range, Subsystem
 
 
 def mount_preloads(positions: np.ndarray, weight: float) -> np.ndarray:
@@ -231,6 +233,60 @@ def _potential(v) -> np.ndarray:
     return e
 
 
+@dataclass(frozen=True)
+class MountParams:
+    """The powertrain as a 6-DOF rigid body on three mounts (eqs. 6–12, 19–23).
+
+    Attributes
+    ----------
+    mass
+        Powertrain mass m_p (engine + DCT) [kg].
+    inertia
+        Inertia tensor about its CG (Ixx, Iyy, Izz, Ixy, Iyz, Izx) [kg·m²].
+    cg
+        Powertrain CG relative to the body CG (x forward, y left, z up) [m].
+    positions
+        Mount points relative to the powertrain CG, one (x, y, z) per mount [m].
+    stiffness
+        Per-axis stiffness (k_u, k_v, k_w) per mount [N/m].
+    damping
+        Per-axis damping (c_u, c_v, c_w) per mount [N·s/m].
+    end_stop_gap
+        Deflection at which each mount's end stop (snubber) starts [m].
+    end_stop_stiffness
+        Cubic coefficient of the progressive end stop, F = k_e (|Δ| − gap)³ [N/m³].
+    """
+
+    mass: float
+    inertia: tuple[float, ...]
+    cg: tuple[float, ...]
+    positions: tuple[tuple[float, ...], ...]
+    stiffness: tuple[tuple[float, ...], ...]
+    damping: tuple[tuple[float, ...], ...]
+    end_stop_gap: float
+    end_stop_stiffness: float
+
+    _signed: ClassVar[tuple[str, ...]] = ("inertia", "cg", "positions")
+
+
+#: The physical range of every key of ``[mounts]`` (:mod:`dctval.model.param_ranges`).
+RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "mounts.mass": Range(10.0, 2000.0, "kg", "powertrains 100–300 kg; 0 divides by zero"),
+    "mounts.inertia": (
+        *(Range(0.05, 500.0, "kg·m²", "principal moments of a powertrain (a few kg·m²); 0 "
+                "divides by zero"),) * 3,
+        *(Range(-500.0, 500.0, "kg·m²", "products of inertia"),) * 3),
+    "mounts.cg": Range(-5.0, 5.0, "m", "within the car"),
+    "mounts.positions": Range(-3.0, 3.0, "m", "within the powertrain's reach"),
+    "mounts.stiffness": Range(100.0, 1e8, "N/m", "rubber mounts 16–400 kN/m per axis; 0 "
+                              "leaves the powertrain unsupported"),
+    "mounts.damping": Range(0.0, 1e6, "N·s/m", "mount damping"),
+    "mounts.end_stop_gap": Range(1e-4, 0.1, "m", "snubber clearance, mm to a few cm"),
+    "mounts.end_stop_stiffness": Range(0.0, 1e14, "N/m³", "cubic snubber coefficient "
+                                       "(0: no end stop)"),
+}
+
+
 #: The powertrain mounts' declaration (:mod:`dctval.model.declare`).
 SUBSYSTEM = Subsystem(
     "mounts", "the powertrain on three mounts with end stops (eqs. 6–12, 19–23)",
@@ -255,4 +311,5 @@ SUBSYSTEM = Subsystem(
     arrays=(Array("AR_MPOS", "mount positions [m]"), Array("AR_MK", "mount stiffness [N/m]"),
             Array("AR_MC", "mount damping [N·s/m]"),
             Array("AR_PTINV", "inverse inertia tensor of the powertrain [1/(kg·m²)]")),
-    derive=_derive, signals=_signals, kinetic=_kinetic, potential=_potential)
+    derive=_derive, signals=_signals, kinetic=_kinetic, potential=_potential,
+    tables=(ParamTable("mounts", MountParams, RANGES),))

@@ -6,6 +6,7 @@ A preset must hold every table and key; a user file overrides any subset. Every 
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 from dataclasses import fields, is_dataclass, replace
@@ -15,30 +16,29 @@ from typing import Any, get_type_hints
 
 from dctval.core.errors import InputError
 from dctval.core.tomlfile import read_toml
-from dctval.model.param_ranges import check_table
-from dctval.model.params import (
-    DEFAULT_PRESET,
-    BodyParams,
-    ClutchParams,
-    DMFParams,
-    EngineParams,
-    GearParams,
-    MeshParams,
-    ShiftParams,
-    VehicleParams,
-)
+from dctval.model.param_ranges import Ranges, check_table, collect
+from dctval.model.params import DEFAULT_PRESET, VehicleParams
 
 
-def _tables() -> dict[str, type]:
-    """The preset's tables: every dataclass-typed field of :class:`VehicleParams` (a new
-    subsystem's table is its field there, nothing to register here)."""
-    hints = get_type_hints(VehicleParams)
-    return {f.name: hints[f.name] for f in fields(VehicleParams)
+@functools.cache
+def _tables(params_class: type) -> dict[str, type]:
+    """The preset's tables: ``params_class.TABLES`` (the tables the subsystems declare, see
+    :func:`dctval.model.params.vehicle_params_class`; nothing to register here)."""
+    return {t.name: t.cls for t in params_class.TABLES}
+
+
+@functools.cache
+def _ranges(params_class: type) -> Ranges:
+    """The physical ranges of the tables of ``params_class``."""
+    return collect(params_class.TABLES)
+
+
+@functools.cache
+def _subtables(cls: type) -> dict[str, type]:
+    """Fields of the table dataclass ``cls`` that are tables themselves (``[gears.first]``)."""
+    hints = get_type_hints(cls)
+    return {f.name: hints[f.name] for f in fields(cls)
             if isinstance(hints[f.name], type) and is_dataclass(hints[f.name])}
-
-
-_TABLES: dict[str, type] = _tables()
-_MESHES = ("first", "second", "third", "final1", "final2")
 
 
 def _convert(value: Any, default: Any, key: str, path: str | None, signed: bool) -> Any:
@@ -77,7 +77,8 @@ def _reject_unknown_keys(cls: type, table: dict[str, Any], prefix: str,
                              f"key {prefix}{key}")
 
 
-def _build(cls: type, table: dict[str, Any], base: Any, prefix: str, path: str | None) -> Any:
+def _build(cls: type, table: dict[str, Any], base: Any, prefix: str, path: str | None,
+           ranges: Ranges) -> Any:
     """Build dataclass ``cls`` from ``table``, taking unset fields from ``base``."""
     _reject_unknown_keys(cls, table, prefix, path)
     values: dict[str, Any] = {}
@@ -87,88 +88,45 @@ def _build(cls: type, table: dict[str, Any], base: Any, prefix: str, path: str |
             continue
         if f.name in table:
             raw = table[f.name]
-            if cls is GearParams and f.name in _MESHES:
+            sub = _subtables(cls).get(f.name)
+            if sub is not None:
                 if not isinstance(raw, dict):
                     raise InputError(path, "expected a table", f"key {key}")
-                values[f.name] = _build(MeshParams, raw, getattr(base, f.name), f"{key}.", path)
+                values[f.name] = _build(sub, raw, getattr(base, f.name), f"{key}.", path,
+                                        ranges)
                 continue
             values[f.name] = _convert(raw, getattr(base, f.name), key, path,
                                       f.name in cls._signed)
         else:
             values[f.name] = getattr(base, f.name)
     obj = cls(**values)
-    _check(obj, prefix, path)
+    _check(obj, prefix, path, ranges)
     return obj
 
 
-def _check(obj: Any, prefix: str, path: str | None) -> None:
+def _check(obj: Any, prefix: str, path: str | None, ranges: Ranges) -> None:
     """Each key's physical range (:mod:`dctval.model.param_ranges`), then the cross-field
-    checks that one key alone cannot express."""
-    check_table(obj, prefix, path)
-    if isinstance(obj, EngineParams):
-        n = len(obj.map_speed)
-        if n < 2 or len(obj.full_load_torque) != n or len(obj.drag_torque) != n:
-            raise InputError(path, "map_speed, full_load_torque and drag_torque need the same "
-                             "length ≥ 2", f"key {prefix}map_speed")
-        if any(b <= a for a, b in zip(obj.map_speed, obj.map_speed[1:])):
-            raise InputError(path, "map_speed must increase", f"key {prefix}map_speed")
-        if not (len(obj.harmonic_orders) == len(obj.harmonic_amplitudes)
-                == len(obj.harmonic_phases)):
-            raise InputError(path, "harmonic_orders, harmonic_amplitudes and harmonic_phases "
-                             "need the same length", f"key {prefix}harmonic_orders")
-        if not obj.rod_ratio < 1.0:
-            raise InputError(path, "rod_ratio r/l must be < 1", f"key {prefix}rod_ratio")
-        if len(obj.force_point) != 3:
-            raise InputError(path, "force_point needs (x, y, z)", f"key {prefix}force_point")
-    if isinstance(obj, DMFParams):
-        if len(obj.stiffness) != 3 or len(obj.stage_angles) != 2:
-            raise InputError(path, "the DMF needs 3 stiffnesses and 2 stage angles",
-                             f"key {prefix}stiffness")
-        if not 0.0 < obj.stage_angles[0] < obj.stage_angles[1]:
-            raise InputError(path, "stage angles must satisfy 0 < φ₁ < φ₂",
-                             f"key {prefix}stage_angles")
-    if isinstance(obj, ClutchParams):
-        if not obj.inner_radius < obj.outer_radius:
-            raise InputError(path, "inner_radius must be below outer_radius",
-                             f"key {prefix}inner_radius")
-        if obj.mu_static < obj.mu_kinetic:
-            raise InputError(path, "mu_static must be ≥ mu_kinetic", f"key {prefix}mu_static")
-    if isinstance(obj, MeshParams) and not 1.0 < obj.contact_ratio < 2.0:
-        raise InputError(path, f"contact_ratio must lie in (1, 2), got {obj.contact_ratio}",
-                         f"key {prefix}contact_ratio")
-    if isinstance(obj, ShiftParams):
-        n = len(obj.schedule_pedal)
-        if not 1 <= obj.max_gear <= 3:
-            raise InputError(path, f"max_gear must be 1, 2 or 3, got {obj.max_gear}",
-                             f"key {prefix}max_gear")
-        if n < 1 or any(b <= a for a, b in zip(obj.schedule_pedal, obj.schedule_pedal[1:])):
-            raise InputError(path, "schedule_pedal must increase", f"key {prefix}schedule_pedal")
-        for key in ("upshift_speed", "downshift_speed"):
-            rows = getattr(obj, key)
-            if len(rows) != 2 or any(len(r) != n for r in rows):
-                raise InputError(path, f"{key} needs 2 rows (gears 1/2 and 2/3) of "
-                                 f"{n} speeds, one per schedule_pedal", f"key {prefix}{key}")
-        for k in range(2):
-            if any(d >= u for d, u in zip(obj.downshift_speed[k], obj.upshift_speed[k])):
-                raise InputError(path, "each downshift speed must lie below the upshift "
-                                 "speed of the same gear pair (hysteresis)",
-                                 f"key {prefix}downshift_speed")
-    if isinstance(obj, BodyParams) and not 0.0 < obj.cg_to_front < obj.wheelbase:
-        raise InputError(path, "cg_to_front must lie within the wheelbase",
-                         f"key {prefix}cg_to_front")
+    checks that one key alone cannot express (the table dataclass's ``validate``, declared
+    with it in its subsystem's module)."""
+    check_table(obj, prefix, path, ranges)
+    validate = getattr(obj, "validate", None)
+    if validate is not None:
+        validate(prefix, path)
 
 
 def apply_tables(base: VehicleParams, data: dict[str, Any], path: str | None) -> VehicleParams:
-    """Override ``base`` with the tables of ``data``."""
+    """Override ``base`` with the tables of ``data`` (the tables of ``base``'s class)."""
+    tables, ranges = _tables(type(base)), _ranges(type(base))
     for name in data:
-        if name not in _TABLES:
-            raise InputError(path, f"unknown table [{name}]; known: {', '.join(_TABLES)}",
+        if name not in tables:
+            raise InputError(path, f"unknown table [{name}]; known: {', '.join(tables)}",
                              f"key {name}")
     changes = {}
     for name, table in data.items():
         if not isinstance(table, dict):
             raise InputError(path, "expected a table", f"key {name}")
-        changes[name] = _build(_TABLES[name], table, getattr(base, name), f"{name}.", path)
+        changes[name] = _build(tables[name], table, getattr(base, name), f"{name}.", path,
+                               ranges)
     return replace(base, **changes)
 
 
@@ -176,24 +134,26 @@ def _read_toml(path: Path) -> dict[str, Any]:
     return read_toml(path, "parameter")
 
 
-def _from_preset(path: Path) -> VehicleParams:
+def _from_preset(path: Path, params_class: type) -> Any:
     """Read a complete preset (every table and key required)."""
     data = _read_toml(path)
+    tables, ranges = _tables(params_class), _ranges(params_class)
     values = {}
-    for name, cls in _TABLES.items():
+    for name, cls in tables.items():
         if name not in data:
             raise InputError(path, f"missing table [{name}]", f"key {name}")
         if not isinstance(data[name], dict):
             raise InputError(path, "expected a table", f"key {name}")
-        values[name] = _build_loose(cls, data[name], f"{name}.", str(path))
+        values[name] = _build_loose(cls, data[name], f"{name}.", str(path), ranges)
     for name in data:
-        if name not in _TABLES:
-            raise InputError(path, f"unknown table [{name}]; known: {', '.join(_TABLES)}",
+        if name not in tables:
+            raise InputError(path, f"unknown table [{name}]; known: {', '.join(tables)}",
                              f"key {name}")
-    return VehicleParams(**values)
+    return params_class(**values)
 
 
-def _build_loose(cls: type, table: dict[str, Any], prefix: str, path: str) -> Any:
+def _build_loose(cls: type, table: dict[str, Any], prefix: str, path: str,
+                 ranges: Ranges) -> Any:
     """Build from a complete table: shapes come from the TOML values themselves."""
     _reject_unknown_keys(cls, table, prefix, path)
     values: dict[str, Any] = {}
@@ -202,15 +162,16 @@ def _build_loose(cls: type, table: dict[str, Any], prefix: str, path: str) -> An
         if f.name not in table:
             raise InputError(path, "missing key", f"key {key}")
         raw = table[f.name]
-        if cls is GearParams and f.name in _MESHES:
+        sub = _subtables(cls).get(f.name)
+        if sub is not None:
             if not isinstance(raw, dict):
                 raise InputError(path, "expected a table", f"key {key}")
-            values[f.name] = _build_loose(MeshParams, raw, f"{key}.", path)
+            values[f.name] = _build_loose(sub, raw, f"{key}.", path, ranges)
             continue
         values[f.name] = _convert(raw, _shape_of(raw, f.type), key, path,
                                   f.name in cls._signed)
     obj = cls(**values)
-    _check(obj, prefix, path)
+    _check(obj, prefix, path, ranges)
     return obj
 
 
@@ -228,10 +189,14 @@ def _shape_of(raw: Any, annotation: Any) -> Any:
 
 
 def load_params_toml(path: str | PathLike[str] | None = None, *,
-                preset: str | PathLike[str] | None = None) -> VehicleParams:
-    """The implementation of :func:`load_params` (see there)."""
+                     preset: str | PathLike[str] | None = None,
+                     params_class: type = VehicleParams) -> Any:
+    """The implementation of :func:`load_params` (see there); ``params_class`` is the
+    parameter class to read (default :class:`VehicleParams`; a class made by
+    :func:`~dctval.model.params.vehicle_params_class` for other declarations has their
+    tables)."""
     preset_path = Path(preset) if preset is not None else DEFAULT_PRESET
-    params = _from_preset(preset_path)
+    params = _from_preset(preset_path, params_class)
     sources = [str(preset_path)]
     digest = hashlib.sha256(preset_path.read_bytes())
     if path is not None:

@@ -7,9 +7,23 @@ layout (no import cycle).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 import numpy as np
 
-from dctval.model.declare import Array, Energy, Output, Param, State, StickSlip, Subsystem
+from dctval.core.errors import InputError
+from dctval.model.declare import (
+    Array,
+    Energy,
+    Output,
+    Param,
+    ParamTable,
+    Range,
+    State,
+    StickSlip,
+    Subsystem,
+)
 
 
 def _derive(ctx) -> dict:
@@ -39,6 +53,102 @@ def _signals(v) -> list:
 
 def _d(name: str, unit: str, description: str, initial: float = 0.0) -> State:
     return State(name, unit, description, discrete=True, initial=initial)
+
+
+@dataclass(frozen=True)
+class ShiftParams:
+    """The TCU's shift strategy (:mod:`dctval.model.shift`): schedule, phases, synchronisers.
+
+    Attributes
+    ----------
+    max_gear
+        Highest gear the schedule uses (1: a first-gear-only launch, the paper's runs; 2 or 3).
+    schedule_pedal
+        Pedal positions [1] of the schedule's columns (increasing).
+    upshift_speed
+        Rows 1→2, 2→3: vehicle speed [m/s] above which the TCU upshifts, over pedal.
+    downshift_speed
+        Rows 2→1, 3→2: vehicle speed [m/s] below which it downshifts (kickdown at high pedal).
+    torque_phase_time
+        Duration of the torque phase [s]: the off-going clutch's capacity ramps down while the
+        on-coming's ramps up.
+    inertia_phase_time
+        Target duration of the inertia phase [s]: the on-coming clutch slips the engine to the
+        new gear's speed.
+    clamp_time
+        Ramp of the on-coming clutch to full clamp (and of the engine torque back) [s].
+    torque_reserve
+        Off-going clutch capacity over the engine torque during the torque phase [1] (> 1:
+        the off-going clutch stays locked until it hands over: no flare).
+    torque_cut
+        Engine torque intervention during an upshift's inertia phase: fraction of the demand
+        taken away [1].
+    speed_gain
+        Gain of the clutch torque on the engine-speed error in the inertia phase [N·m·s/rad].
+    min_interval
+        Least time between the end of one shift and the start of the next [s].
+    synchro_torque
+        Friction torque of a synchroniser cone pre-selecting a gear on the idle shaft [N·m].
+    synchro_tolerance
+        Slip speed under which the synchroniser's dog engages [rad/s].
+    """
+
+    max_gear: int
+    schedule_pedal: tuple[float, ...]
+    upshift_speed: tuple[tuple[float, ...], ...]
+    downshift_speed: tuple[tuple[float, ...], ...]
+    torque_phase_time: float
+    inertia_phase_time: float
+    clamp_time: float
+    torque_reserve: float
+    torque_cut: float
+    speed_gain: float
+    min_interval: float
+    synchro_torque: float
+    synchro_tolerance: float
+
+    _signed: ClassVar[tuple[str, ...]] = ()
+
+    def validate(self, prefix: str, path: str | None) -> None:
+        """Cross-field checks of the table read from TOML (each key's range is checked first)."""
+        n = len(self.schedule_pedal)
+        if not 1 <= self.max_gear <= 3:
+            raise InputError(path, f"max_gear must be 1, 2 or 3, got {self.max_gear}",
+                             f"key {prefix}max_gear")
+        if n < 1 or any(b <= a for a, b in zip(self.schedule_pedal, self.schedule_pedal[1:])):
+            raise InputError(path, "schedule_pedal must increase", f"key {prefix}schedule_pedal")
+        for key in ("upshift_speed", "downshift_speed"):
+            rows = getattr(self, key)
+            if len(rows) != 2 or any(len(r) != n for r in rows):
+                raise InputError(path, f"{key} needs 2 rows (gears 1/2 and 2/3) of "
+                                 f"{n} speeds, one per schedule_pedal", f"key {prefix}{key}")
+        for k in range(2):
+            if any(d >= u for d, u in zip(self.downshift_speed[k], self.upshift_speed[k])):
+                raise InputError(path, "each downshift speed must lie below the upshift "
+                                 "speed of the same gear pair (hysteresis)",
+                                 f"key {prefix}downshift_speed")
+
+
+#: The physical range of every key of ``[shift]`` (:mod:`dctval.model.param_ranges`).
+RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "shift.max_gear": Range(1, 3, "1", "the model has gears 1 to 3"),
+    "shift.schedule_pedal": Range(0.0, 1.0, "1", "pedal positions"),
+    "shift.upshift_speed": Range(0.0, 80.0, "m/s", "vehicle speeds up to 288 km/h"),
+    "shift.downshift_speed": Range(0.0, 80.0, "m/s", "vehicle speeds up to 288 km/h"),
+    "shift.torque_phase_time": Range(0.01, 5.0, "s", "DCT torque phases take 0.1–0.3 s; 0 "
+                                     "divides by zero"),
+    "shift.inertia_phase_time": Range(0.01, 5.0, "s", "0.2–0.6 s; 0 divides by zero"),
+    "shift.clamp_time": Range(0.01, 5.0, "s", "ramp to full clamp; 0 divides by zero"),
+    "shift.torque_reserve": Range(1.0, 5.0, "1", "< 1 lets the off-going clutch slip (flare)"),
+    "shift.torque_cut": Range(0.0, 1.0, "1", "a fraction of the demand"),
+    "shift.speed_gain": Range(0.0, 100.0, "N·m·s/rad", "engine-speed control of the inertia "
+                              "phase; far above it the loop rings at the step"),
+    "shift.min_interval": Range(0.0, 60.0, "s", "least time between shifts"),
+    "shift.synchro_torque": Range(0.1, 1000.0, "N·m", "synchroniser cone torque; 0 never "
+                                  "pre-selects"),
+    "shift.synchro_tolerance": Range(1e-3, 100.0, "rad/s", "dog engagement slip; 0 never "
+                                     "engages"),
+}
 
 
 #: The shift's declaration: discrete states of the TCU's state machine and the synchronisers.
@@ -95,4 +205,5 @@ SUBSYSTEM = Subsystem(
                   f"P_I_G{j}", None, in_step=False, kind="dog", coupled=f"C{j}",
                   coupled_inertia=f"P_I_C{j}", tolerance="P_SH_STOL", selected=f"D_SEL{j}",
                   syncing=f"D_SYNC{j}", offset=f"D_OFF{j}") for j in (1, 2)),
-    derive=_derive, signals=_signals)
+    derive=_derive, signals=_signals,
+    tables=(ParamTable("shift", ShiftParams, RANGES),))

@@ -58,12 +58,14 @@ Units: every kernel takes and returns SI ([m], [m/s], [rad/s], [N], [N/m], [N·s
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
 from dctval.core.errors import InputError
-from dctval.model.declare import Energy, Output, Param, State, Subsystem
+from dctval.model.declare import Energy, Output, Param, ParamTable, Range, State, Subsystem
 from dctval.model.road import road_height_slope
 from dctval.model.surfaces import adhesion_coefficient
 
@@ -432,6 +434,53 @@ def _signals(v) -> list:
     ]
 
 
+@dataclass(frozen=True)
+class TyreParams:
+    """Radial-spring tyre (eqs. 13–14) and transient longitudinal slip.
+
+    Attributes
+    ----------
+    radius
+        Unloaded radius R [m].
+    elements
+        N_t radial elements over the lower half circle [1].
+    vertical_stiffness
+        Secant vertical stiffness at the nominal load [N/m] (sets k_R).
+    vertical_damping
+        Vertical damping [N·s/m] (sets c_R).
+    nominal_load
+        Load at which ``vertical_stiffness`` holds [N].
+    relaxation_length
+        σ of the transient slip [m].
+    low_speed_damping
+        Damping of the tyre's longitudinal deflection at standstill [N·s/m].
+    """
+
+    radius: float
+    elements: int
+    vertical_stiffness: float
+    vertical_damping: float
+    nominal_load: float
+    relaxation_length: float
+    low_speed_damping: float
+
+    _signed: ClassVar[tuple[str, ...]] = ()
+
+
+#: The physical range of every key of ``[tyre]`` (:mod:`dctval.model.param_ranges`).
+RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "tyre.radius": Range(0.15, 1.0, "m", "car to light-truck tyres"),
+    "tyre.elements": Range(4, 360, "1", "radial springs around the tyre (1° at most); each "
+                           "costs time in every step"),
+    "tyre.vertical_stiffness": Range(1e4, 5e6, "N/m", "car tyres ~200 kN/m (FIELD_NOTES)"),
+    "tyre.vertical_damping": Range(0.0, 1e5, "N·s/m", "tyres damp little"),
+    "tyre.nominal_load": Range(100.0, 1e5, "N", "wheel loads of cars and vans"),
+    "tyre.relaxation_length": Range(0.01, 3.0, "m", "passenger tyres 0.3–0.5 m (Pacejka); 0 "
+                                    "divides by zero"),
+    "tyre.low_speed_damping": Range(0.0, 1e6, "N·s/m", "standstill damping"),
+}
+
+
 #: The tyres' declaration (:mod:`dctval.model.declare`).
 SUBSYSTEM = Subsystem(
     "tyre", "radial-spring tyre over the road, transient slip (eqs. 13–14)",
@@ -453,4 +502,5 @@ SUBSYSTEM = Subsystem(
     outputs=(Output("A_LOAD", "N", "tyre normal load per wheel", size=4),),
     energy=(Energy("E_TYRE_Z", "tyre_vertical", "dissipated", "radial-spring contact work"),
             Energy("E_TYRE_X", "tyre_longitudinal", "dissipated", "longitudinal slip work")),
-    derive=_derive, signals=_signals)
+    derive=_derive, signals=_signals,
+    tables=(ParamTable("tyre", TyreParams, RANGES),))

@@ -19,10 +19,13 @@ car on a slope exactly; |u| is held at σ (|κ| ≤ 1) while the wheel spins up.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 import numpy as np
 from numba import njit
 
-from dctval.model.declare import Output, Param, Subsystem
+from dctval.model.declare import Output, Param, ParamTable, Range, Subsystem
 from dctval.model.surfaces import adhesion_coefficient
 
 #: Speed [m/s] below which the low-speed damping of the tyre deflection fades in.
@@ -122,6 +125,52 @@ def _potential(v) -> np.ndarray:
     return e
 
 
+@dataclass(frozen=True)
+class DrivelineParams:
+    """Input shafts, half shafts and wheels (eq. 24).
+
+    Attributes
+    ----------
+    input_shaft_stiffness
+        Torsional stiffness k₄, k₅ of input shafts 1 and 2 between disc and pinion [N·m/rad].
+    input_shaft_damping
+        Their damping [N·m·s/rad].
+    halfshaft_stiffness
+        Torsional stiffness k₉ of each half shaft [N·m/rad].
+    halfshaft_damping
+        c₁₀ of each half shaft [N·m·s/rad].
+    wheel_inertia
+        Spin inertia of one wheel with tyre [kg·m²].
+    backlash
+        Total lash of the driveline between the gearbox and each wheel, lumped in the half
+        shaft [rad] (:func:`~dctval.model.wheel.backlash_twist`).
+    """
+
+    input_shaft_stiffness: tuple[float, ...]
+    input_shaft_damping: tuple[float, ...]
+    halfshaft_stiffness: float
+    halfshaft_damping: float
+    wheel_inertia: float
+    backlash: float
+
+    _signed: ClassVar[tuple[str, ...]] = ()
+
+
+#: The physical range of every key of ``[driveline]`` (:mod:`dctval.model.param_ranges`).
+RANGES: dict[str, Range | tuple[Range, ...]] = {
+    "driveline.input_shaft_stiffness": Range(100.0, 1e7, "N·m/rad", "transmission shafts "
+                                             "~1e4 N·m/rad; 0 disconnects them"),
+    "driveline.input_shaft_damping": Range(0.0, 1e4, "N·m·s/rad", "structural damping"),
+    "driveline.halfshaft_stiffness": Range(100.0, 1e6, "N·m/rad", "half-shafts 5–10 kN·m/rad "
+                                           "(FIELD_NOTES); 0 disconnects the wheels"),
+    "driveline.halfshaft_damping": Range(0.0, 1e4, "N·m·s/rad", "structural damping"),
+    "driveline.wheel_inertia": Range(0.05, 50.0, "kg·m²", "car to light-truck wheels; 0 "
+                                     "divides by zero"),
+    "driveline.backlash": Range(0.0, 0.2, "rad", "a few mrad per side; 0.2 rad is a broken "
+                                "spline"),
+}
+
+
 #: The driveline's declaration (:mod:`dctval.model.declare`): input shafts, half shafts with
 #: the lash, wheels and their traction.
 SUBSYSTEM = Subsystem(
@@ -142,4 +191,5 @@ SUBSYSTEM = Subsystem(
         Output("A_TRAC", "N", "traction force per wheel", size=4),
         Output("A_SLIP", "1", "transient slip per wheel", size=4),
     ),
-    derive=_derive, signals=_signals, potential=_potential)
+    derive=_derive, signals=_signals, potential=_potential,
+    tables=(ParamTable("driveline", DrivelineParams, RANGES),))
