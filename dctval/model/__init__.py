@@ -29,7 +29,7 @@ _install_cache()
 
 _EXPORTS = {
     "simulate": "dctval.model.simulate",
-    "load_params": "dctval.model.params",
+    "load_params": "dctval.model.params_toml",
     "VehicleParams": "dctval.model.params",
     "ReplayInputs": "dctval.model.control",
     "replay_inputs_from_recording": "dctval.model.control",

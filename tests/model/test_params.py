@@ -74,3 +74,11 @@ def test_syntax_error_and_missing_file(tmp_path):
         load_params(f)
     with pytest.raises(InputError, match="not found"):
         load_params(tmp_path / "nope.toml")
+
+
+def test_the_package_exports_the_loader_and_the_class():
+    import dctval.model
+    from dctval.model.params import VehicleParams
+
+    assert dctval.model.load_params is load_params
+    assert dctval.model.VehicleParams is VehicleParams
