@@ -1,4 +1,5 @@
-"""Declaration of the launch strategy, the replay inputs and the brakes (:mod:`.declare`).
+"""Declaration of the launch strategy, the replay inputs and the brakes (:mod:`.declare`),
+with the launch strategy's parameter table ``[driver]`` (:class:`DriverParams`, its ranges).
 
 Kept apart from :mod:`dctval.model.control` because that module's kernels index the generated
 layout (``P_T0`` …): the layout imports this declaration, the kernels import the layout, and

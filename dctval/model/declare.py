@@ -5,11 +5,14 @@ Each subsystem module declares a :class:`Subsystem`: its continuous and discrete
 dataclasses or written by the subsystem's ``derive`` function), its auxiliary outputs
 (:class:`Output`), its energy integrals (:class:`Energy`), the 2-D arrays it hands the
 right-hand side (:class:`Array`), the Recording signals it makes from them (``signals``) and the
-stick–slip elements it owns (:class:`StickSlip`). :func:`generate` numbers all of them from the
-ordered tuple of declarations (:data:`dctval.model.layout.SUBSYSTEMS`); :mod:`dctval.model.layout`
-puts the numbers into its module globals, where the numba kernels read them as compile-time
-integer constants (``P_CL_MUK``, ``A_TC1`` …). :func:`pack_parameters` fills the parameter vector
-and the arrays by looping over the same declarations.
+stick–slip elements it owns (:class:`StickSlip`), and its parameter tables
+(:class:`ParamTable`: a TOML table's frozen dataclass and each key's physical :class:`Range`;
+:mod:`dctval.model.params` assembles ``VehicleParams`` from them). :func:`generate` numbers
+all of them from the ordered tuple of declarations (:data:`dctval.model.layout.SUBSYSTEMS`);
+:mod:`dctval.model.layout` puts the numbers into its module globals, where the numba kernels
+read them as compile-time integer constants (``P_CL_MUK``, ``A_TC1`` …).
+:func:`pack_parameters` fills the parameter vector and the arrays by looping over the same
+declarations.
 
 This module imports nothing from the model, so any subsystem module can declare itself without
 an import cycle.

@@ -1,4 +1,5 @@
-"""Declaration of the shift: TCU strategy and synchronisers (:mod:`~dctval.model.declare`).
+"""Declaration of the shift: TCU strategy and synchronisers (:mod:`~dctval.model.declare`),
+with its parameter table ``[shift]`` (:class:`ShiftParams`, its ranges and checks).
 
 Kept apart from :mod:`dctval.model.shift` because that module's kernels index the generated
 layout (``D_GEAR``, ``P_SH_*`` …): the layout imports this declaration, the kernels import the
