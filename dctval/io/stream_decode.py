@@ -214,7 +214,8 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
     channel_no: int | None = None
     sink: ParquetSpool | Mf4Sink
     with atomic_path(output) as tmp:
-        sink = Mf4Sink(tmp) if suffix == ".mf4" else ParquetSpool(tmp)
+        sink = (Mf4Sink(tmp) if suffix == ".mf4"
+                else ParquetSpool(tmp, grouped=suffix == ".parquet"))
         try:
             for chunk in frame_chunks(log_path, chunk_frames=chunk_frames, progress=progress):
                 report = chunk.report

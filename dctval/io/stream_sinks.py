@@ -17,8 +17,10 @@ from typing import Any
 import numpy as np
 
 from dctval.core.encoding import dumps
+from dctval.io.export_layout import GROUP_COLUMNS, Group, group_table, parquet_schema
+from dctval.io.writers import PARQUET_OPTIONS
 
-__all__ = ["Key", "Mf4Sink", "PARQUET_OPTIONS", "ParquetSpool", "wide_columns"]
+__all__ = ["Key", "Mf4Sink", "ParquetSpool", "wide_columns"]
 
 #: A column's identity: (message, signal, channel or -1).
 Key = tuple[str, str, int]
@@ -87,16 +89,34 @@ def wide_columns(rows: dict[Key, tuple[np.ndarray, np.ndarray]], keys: list[Key]
     return times, columns()
 
 
-#: Parquet writer options: dictionary encoding costs ~10 % of the write time and saves little
-#: on float columns of decoded signals.
-PARQUET_OPTIONS = {"use_dictionary": False}
+def _groups(rows: dict[Key, tuple[np.ndarray, np.ndarray]], keys: list[Key],
+            names: dict[Key, str]) -> list[Group]:
+    """The chunk's channel groups: signals of one message and channel sharing one time array
+    (a signal missing from short frames, or a multiplexed one, may have its own), in column
+    order."""
+    groups: dict[tuple[str, int, int], Group] = {}
+    for key in keys:
+        if key not in rows:
+            continue
+        t, v = rows[key]
+        g = groups.get((key[0], key[2], id(t)))
+        if g is None:
+            g = groups[(key[0], key[2], id(t))] = (key[0], None if key[2] < 0 else key[2],
+                                                   t, {})
+        g[3][names[key]] = v
+    return list(groups.values())
 
 
 class ParquetSpool:
-    """Chunks as Parquet row groups in segment files beside the output."""
+    """Chunks as Parquet row groups in segment files beside the output.
 
-    def __init__(self, tmp: Path) -> None:
+    ``grouped``: the Parquet export's channel-group layout (:mod:`dctval.io.export_layout`,
+    one row per group and chunk); otherwise the wide table of the CSV export.
+    """
+
+    def __init__(self, tmp: Path, *, grouped: bool = True) -> None:
         self.tmp = tmp
+        self.grouped = grouped
         self.segments = 0
         self.files: list[tuple[Path, list[Key], dict[Key, str]]] = []
         self.writer = None
@@ -138,25 +158,33 @@ class ParquetSpool:
             self.segments += 1
             seg_names = {k: names[k] for k in self.keys}
             self.files.append((path, list(self.keys), seg_names))
-            schema = pa.schema([pa.field("time [s]", pa.float64())]
-                               + [pa.field(seg_names[k], pa.float64()) for k in self.keys],
-                               metadata={b"dctval": dumps(meta, indent=None).encode()})
+            schema = self._schema([seg_names[k] for k in self.keys], meta)
             self.writer = pq.ParquetWriter(path, schema, **PARQUET_OPTIONS)
-        times, columns = wide_columns(rows, self.keys)
-        arrays = [pa.array(times)]
-        for _, col in columns:
-            arrays.append(pa.nulls(times.size, pa.float64()) if col is None else col)
-        table = pa.Table.from_arrays(arrays, schema=self.writer.schema)
+        if self.grouped:
+            table = group_table(_groups(rows, self.keys, names), self.writer.schema)
+        else:
+            times, columns = wide_columns(rows, self.keys)
+            arrays = [pa.array(times)]
+            for _, col in columns:
+                arrays.append(pa.nulls(times.size, pa.float64()) if col is None else col)
+            table = pa.Table.from_arrays(arrays, schema=self.writer.schema)
         self._wait()
         self.pending = self.pool.submit(self.writer.write_table, table)
 
-    def finish(self, final: list[Key], names: dict[Key, str], meta: dict, suffix: str) -> None:
+    def _schema(self, signal_names: list[str], meta: dict):
         import pyarrow as pa
 
+        metadata = {b"dctval": dumps(meta, indent=None).encode()}
+        if self.grouped:
+            return parquet_schema(signal_names, metadata)
+        return pa.schema([pa.field("time [s]", pa.float64())]
+                         + [pa.field(name, pa.float64()) for name in signal_names],
+                         metadata=metadata)
+
+    def finish(self, final: list[Key], names: dict[Key, str], meta: dict, suffix: str) -> None:
+
         self._close_writer()
-        schema = pa.schema([pa.field("time [s]", pa.float64())]
-                           + [pa.field(names[k], pa.float64()) for k in final])
-        schema = schema.with_metadata({b"dctval": dumps(meta, indent=None).encode()})
+        schema = self._schema([names[k] for k in final], meta)
         if suffix == ".csv":
             self._csv(final, names, meta)
             return
@@ -176,18 +204,20 @@ class ParquetSpool:
             for i in range(pf.num_row_groups):
                 table = pf.read_row_group(i)
                 n = table.num_rows
-                arrays = [table.column("time [s]")]
+                lead = list(GROUP_COLUMNS) if self.grouped else ["time [s]"]
+                arrays = [table.column(c) for c in lead]
                 for k in final:
                     arrays.append(table.column(seg_names[k]) if k in seg_names
-                                  else pa.chunked_array([pa.nulls(n, pa.float64())]))
-                yield pa.Table.from_arrays(arrays, names=["time [s]"]
-                                           + [names[k] for k in final])
+                                  else pa.chunked_array([pa.nulls(n, arrays[-1].type if
+                                                                  self.grouped
+                                                                  else pa.float64())]))
+                yield pa.Table.from_arrays(arrays, names=lead + [names[k] for k in final])
             pf.close()
 
     def _rewrite(self, schema, final: list[Key]) -> None:
         import pyarrow.parquet as pq
 
-        names = dict(zip(final, schema.names[1:]))
+        names = dict(zip(final, schema.names[len(GROUP_COLUMNS) if self.grouped else 1:]))
         with pq.ParquetWriter(self.tmp, schema, **PARQUET_OPTIONS) as writer:
             for table in self._tables(final, names):
                 writer.write_table(table.cast(schema))

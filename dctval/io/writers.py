@@ -334,6 +334,11 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
     so that it reads back to the same float64. The file appears only when complete (written
     beside it, then renamed).
 
+    Layouts: CSV is one wide table (a row per distinct time, an outer join, empty where a signal
+    has no sample); Parquet without ``rate`` holds one channel group per message (see
+    :mod:`dctval.io.export_layout`; :func:`~dctval.io.export_layout.read_parquet_export` reads
+    it back as the wide table), with ``rate`` the wide table; MF4 one channel group per time base.
+
     Parameters
     ----------
     rec
@@ -362,6 +367,8 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
         suffix = path.suffix.lower()
         if suffix == ".mf4":
             _export_mf4(signals, tmp, start, meta)
+        elif suffix == ".parquet" and rate is None:
+            _export_parquet_groups(signals, tmp, meta)
         else:
             frame = _frame(signals, rate)
             if suffix == ".csv":
@@ -406,6 +413,23 @@ def _export_parquet(frame: Any, path: Path, meta: dict) -> None:
     schema_meta = dict(table.schema.metadata or {})
     schema_meta[b"dctval"] = dumps(meta, indent=None).encode()
     pq.write_table(table.replace_schema_metadata(schema_meta), path)
+
+
+def _export_parquet_groups(signals: list[Any], path: Path, meta: dict) -> None:
+    """The channel-group layout of :mod:`dctval.io.export_layout`, one row per group."""
+    import pyarrow.parquet as pq
+
+    from dctval.io.export_layout import group_table, groups_of, parquet_schema
+
+    schema = parquet_schema([s.name for s in signals],
+                            {b"dctval": dumps(meta, indent=None).encode()})
+    pq.write_table(group_table(groups_of(signals), schema), path, **PARQUET_OPTIONS)
+
+
+#: Parquet writer options of the exports: dictionary encoding (pyarrow's default) costs ~10 %
+#: of the write time and saves little on float values of decoded signals; the small text
+#: column ``message`` is dictionary-encoded.
+PARQUET_OPTIONS: dict[str, Any] = {"use_dictionary": ["message"]}
 
 
 def _export_mf4(signals: list[Any], path: Path, start: float, meta: dict) -> None:

@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 
 from dctval.cli import main
+from dctval.io.export_layout import read_parquet_export
 
 REPO = Path(__file__).resolve().parents[2]
 RIG_DBC = REPO / "dbc" / "dctval_rig.dbc"
@@ -118,7 +119,7 @@ def test_output_files_in_si(blf_log, tmp_path, suffix, capsys):
     out = tmp_path / f"decoded{suffix}"
     assert main(["decode", str(blf_log), "-o", str(out)]) == 0
     assert f"wrote {out}" in capsys.readouterr().out
-    frame = pd.read_csv(out, comment="#") if suffix == ".csv" else pd.read_parquet(out)
+    frame = pd.read_csv(out, comment="#") if suffix == ".csv" else read_parquet_export(out)
     col = "TCU_1.TCU_InputSpeed [rad/s]"
     values = frame[col].dropna().to_numpy()
     expected = (800 + 1000 * np.arange(100) * 0.01) * 2 * np.pi / 60

@@ -12,6 +12,7 @@ import pytest
 from dctval.core.channels import ChannelMap
 from dctval.core.errors import InputError
 from dctval.core.recording import Recording, RecordingMetadata, Signal, SignalSource
+from dctval.io.export_layout import read_parquet_export
 from dctval.io.writers import check_export_path, write_recording
 
 START = 1718185200.123457  # [s] POSIX: %.9g would print 1.71818520e+09 for every row
@@ -71,7 +72,7 @@ def _read_back(path) -> tuple[float, dict[str, tuple[np.ndarray, np.ndarray, str
         import pyarrow.parquet as pq
 
         start = json.loads(pq.read_schema(path).metadata[b"dctval"])["start_time"]
-        frame = pd.read_parquet(path)
+        frame = read_parquet_export(path)
     t = frame["time [s]"].to_numpy()
     out = {}
     for column in frame.columns[1:]:
@@ -91,7 +92,7 @@ def test_every_export_reads_back_times_and_values(tmp_path, suffix) -> None:
     assert abs(start - START) < 1e-6
     if suffix != ".mf4":                                   # one time column, in order
         t = (pd.read_csv(path, comment="#") if suffix == ".csv"
-             else pd.read_parquet(path))["time [s]"].to_numpy()
+             else read_parquet_export(path))["time [s]"].to_numpy()
         assert np.all(np.diff(t) > 0)
     assert set(columns) == set(EXPECTED_UNITS)
     for name, (t_abs, values) in _expected(rec).items():
@@ -142,7 +143,7 @@ def test_a_failed_export_leaves_nothing_behind(tmp_path, monkeypatch) -> None:
     def boom(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr(writers, "_export_parquet", boom)
+    monkeypatch.setattr(writers, "_export_parquet_groups", boom)
     target = tmp_path / "out.parquet"
     target.write_bytes(b"old")
     with pytest.raises(OSError, match="disk full"):
@@ -163,3 +164,26 @@ def test_decode_o_fails_before_the_summary(tmp_path, capsys, out, problem) -> No
     assert code == 2 and captured.out == ""
     assert captured.err.count("\n") == 1 and problem in captured.err
     assert "not_read_yet" not in captured.err            # refused before the log was looked at
+
+
+def test_parquet_holds_one_channel_group_per_message(tmp_path) -> None:
+    """The layout of :mod:`dctval.io.export_layout`: a row per group, lists, null elsewhere."""
+    import pyarrow.parquet as pq
+
+    from dctval.io.export_layout import read_parquet_signals
+
+    rec = _recording()
+    path = write_recording(rec, tmp_path / "out.parquet")
+    table = pq.read_table(path)
+    names = ["EMS.EngSpd [rad/s]", "ESP.LongAcc [m/s²]",
+             "TCU.Selector [8 - parking,7 - rear,6 - N,5 - D]", "EMS.Temp [K]"]
+    assert table.column_names == ["message", "channel", "time [s]", *names]
+    rows = table.to_pylist()
+    # EMS.Temp shares EMS's message but not its times: a group of its own
+    assert [(r["message"], r["channel"], len(r["time [s]"])) for r in rows] == [
+        ("EMS", 0, 500), ("ESP", 0, 100), ("TCU", 0, 100), ("EMS", 0, 100)]
+    assert [[n for n in names if r[n] is not None] for r in rows] == [[n] for n in names]
+    signals = read_parquet_signals(path)
+    for (t_abs, values), column in zip(_expected(rec).values(), names):
+        np.testing.assert_array_equal(signals[column].index.to_numpy(), t_abs - START)
+        np.testing.assert_array_equal(signals[column].to_numpy(), values)

@@ -14,6 +14,7 @@ from foreign_car import ACCEL, START, foreign_messages, write_foreign_car
 from dctval.cli import main
 from dctval.core.channels import load_channel_map
 from dctval.io.decode import load_recording
+from dctval.io.export_layout import read_parquet_export
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +54,7 @@ def test_decode_o_with_free_text_units(car, tmp_path, capsys, suffix) -> None:
             _, wheel, wheel_unit = get("WHL_1.WhlSpdFL")
     else:
         frame = (pd.read_csv(out, comment="#") if suffix == ".csv"
-                 else pd.read_parquet(out))
+                 else read_parquet_export(out))
         col = {c.split(" [")[0]: c for c in frame.columns}
         t_all = frame["time [s]"].to_numpy()
 

@@ -13,6 +13,7 @@ import pytest
 
 from dctval.core.channels import ChannelMap
 from dctval.io.decode import decode
+from dctval.io.export_layout import read_parquet_export, read_parquet_signals
 from dctval.io.frames import FrameTable
 from dctval.io.readers import read_frames
 from dctval.io.stream import frame_chunks
@@ -118,7 +119,7 @@ def test_backwards_timestamps_counted_across_chunk_boundaries(tmp_path) -> None:
 
 
 def _read_parquet(path):
-    return pd.read_parquet(path), json.loads(pq.read_schema(path).metadata[b"dctval"])
+    return read_parquet_export(path), json.loads(pq.read_schema(path).metadata[b"dctval"])
 
 
 @pytest.mark.parametrize("chunk", [900, 3333, 10**6])
@@ -134,6 +135,12 @@ def test_streamed_parquet_equals_the_in_memory_export(tmp_path, long_blf, db, ch
     assert "ESP.VehSpd@1 [m/s]" in got.columns  # the quieter channel named as decode names it
     pd.testing.assert_frame_equal(got, want, check_exact=True)
     assert got_meta == want_meta
+    # every sample, repeated times too, at full precision
+    got_signals, want_signals = (read_parquet_signals(result.output),
+                                 read_parquet_signals(expected))
+    assert list(got_signals) == list(want_signals)
+    for name, series in want_signals.items():
+        pd.testing.assert_series_equal(got_signals[name], series, check_exact=True)
     if chunk < 20_000:
         assert result.chunks > 1
         assert result.segments >= 2  # LATE appears only in the last tenth: columns changed
@@ -183,7 +190,7 @@ def test_text_logs_stream_through_the_fallback(tmp_path, db) -> None:
     expected = write_recording(rec, tmp_path / "memory.parquet")
     result = decode_to_file(path, db, tmp_path / "stream.parquet", chunk_frames=500)
     assert result.chunks == 6
-    pd.testing.assert_frame_equal(pd.read_parquet(result.output), pd.read_parquet(expected))
+    pd.testing.assert_frame_equal(read_parquet_export(result.output), read_parquet_export(expected))
     assert result.metadata.counts == rec.metadata.counts
 
 
@@ -230,7 +237,7 @@ def test_one_channel_streams_as_decode_of_that_channel(tmp_path, long_blf, db) -
     expected = write_recording(rec, tmp_path / "memory.parquet")
     result = decode_to_file(long_blf, db, tmp_path / "stream.parquet", channel=1,
                             chunk_frames=1500)
-    pd.testing.assert_frame_equal(pd.read_parquet(result.output), pd.read_parquet(expected))
+    pd.testing.assert_frame_equal(read_parquet_export(result.output), read_parquet_export(expected))
     assert result.metadata.counts["other_channel"] == rec.metadata.counts["other_channel"] > 0
 
 
