@@ -14,8 +14,15 @@ Object layouts (offsets from the end of the object header) follow python-can 4.6
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from numba import njit
+
+from dctval.core.kernel_cache import install as _install_kernel_cache
+
+# the kernels below are cached in the user cache, not in the package (before any @njit)
+_install_kernel_cache("io", [Path(__file__)])
 
 # Object types (vector_blf ObjectType numbering).
 CAN_MESSAGE = 1

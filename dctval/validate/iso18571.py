@@ -35,9 +35,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 from numba import njit
+
+from dctval.core.kernel_cache import install as _install_kernel_cache
+
+# the kernels below are cached in the user cache, not in the package (before any @njit)
+_install_kernel_cache("validate", [Path(__file__)])
 
 #: Default parameters of ISO/TS 18571.
 A0 = 0.05  # inner corridor half-width [fraction of max|reference|]
