@@ -166,12 +166,14 @@ def channel_counts(frames: FrameTable) -> dict[int, int]:
 
 
 def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel: int | None,
-            progress: bool | None, hasher, require_match: bool = True) -> Recording:
+            progress: bool | None, hasher, require_match: bool = True,
+            plans: dict | None = None) -> Recording:
     """:func:`decode` with one database; ``hasher`` from :func:`_hash_in_background`.
 
     ``require_match=False`` decodes one chunk of a longer log
     (:mod:`dctval.io.stream_decode`): a chunk without any frame of the DBC or of the channel
-    is no error there (the whole log's check is the caller's).
+    is no error there (the whole log's check is the caller's). ``plans``: the messages'
+    decoding plans, kept by the caller from chunk to chunk of the same ``dbc``.
     """
     from dctval.core.progress import Progress
 
@@ -209,7 +211,8 @@ def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel:
     uniques, group_counts, splits = _group_rows(keys)
 
     messages = {(int(m.frame_id), bool(m.is_extended_frame)): m for m in dbc.messages}
-    plans: dict[tuple[int, bool], MessagePlan] = {}
+    if plans is None:
+        plans = {}
     unknown: dict[str, int] = {}
     matched: list[tuple[object, int, np.ndarray]] = []
     for key, count, rows in zip(uniques, group_counts, splits):

@@ -18,6 +18,7 @@ masks (the approach of asammdf's ``extract_bus_logging``). They reproduce cantoo
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,6 +74,15 @@ class BitLayout:
         ``byte_index`` starting at its bit ``lo`` (LSB = 0) form bits ``shift … shift+n−1`` of
         the raw value.
         """
+        return list(_pieces(self))
+
+    @property
+    def byte_span(self) -> tuple[int, int]:
+        """First and last payload byte the signal touches."""
+        used = [p[0] for p in _pieces(self)]
+        return min(used), max(used)
+
+    def _pieces(self) -> tuple[tuple[int, int, int, int], ...]:
         pieces = []
         if self.byte_order == "little_endian":
             pos, end = self.start, self.start + self.length
@@ -92,13 +102,7 @@ class BitLayout:
                 shift = self.length - (pos + n - first)
                 pieces.append((byte, lo, n, shift))
                 pos += n
-        return pieces
-
-    @property
-    def byte_span(self) -> tuple[int, int]:
-        """First and last payload byte the signal touches."""
-        used = [p[0] for p in self.bits()]
-        return min(used), max(used)
+        return tuple(pieces)
 
     def window_start(self, width: int = 64) -> int | None:
         """First byte of an 8-byte window that holds the whole signal; ``None`` for 9 bytes."""
@@ -113,12 +117,18 @@ class BitLayout:
     @property
     def end_byte(self) -> int:
         """Number of payload bytes a frame needs to hold the whole signal [bytes]."""
-        return max(p[0] for p in self.bits()) + 1
+        return max(p[0] for p in _pieces(self)) + 1
 
     @property
     def sequential_end(self) -> int:
         """One past the last bit in cantools' sequential numbering (its truncation test)."""
         return network_start_bit(self.start, self.byte_order) + self.length
+
+
+@functools.lru_cache(maxsize=4096)
+def _pieces(layout: BitLayout) -> tuple[tuple[int, int, int, int], ...]:
+    """:meth:`BitLayout.bits`, computed once per layout (every chunk of a stream asks again)."""
+    return layout._pieces()
 
 
 def window_words(data: np.ndarray, w0: int) -> np.ndarray:
@@ -165,7 +175,7 @@ def extract_from_window(window: np.ndarray, layout: BitLayout, w0: int,
 def extract_bytewise(data: np.ndarray, layout: BitLayout) -> np.ndarray:
     """Unsigned raw bit field assembled byte by byte (any span, e.g. 64 bits over 9 bytes)."""
     raw = np.zeros(data.shape[0], np.uint64)
-    for byte, lo, n, shift in layout.bits():
+    for byte, lo, n, shift in _pieces(layout):
         part = (data[:, byte] >> np.uint8(lo)) & np.uint8((1 << n) - 1)
         raw |= part.astype(np.uint64) << np.uint64(shift)
     return raw

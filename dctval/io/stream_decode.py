@@ -49,7 +49,12 @@ from dctval.io.stream import DEFAULT_CHUNK_FRAMES, frame_chunks
 from dctval.io.stream_sinks import Key, Mf4Sink, ParquetSpool
 from dctval.io.writers import POSIX_AFTER, _utc, check_export_path, export_signals
 
-__all__ = ["SignalStats", "StreamResult", "decode_to_file"]
+__all__ = ["EXPORT_CHUNK_FRAMES", "SignalStats", "StreamResult", "decode_to_file"]
+
+#: Frames per chunk of a Parquet or MF4 export: ~25 MB of frame columns, as much again for the
+#: decoded values; a quarter of it makes the per-chunk work (plans, conversions, one row group)
+#: cost ~20 % more time (2.4 vs 1.9 M frames/s in ``benchmarks/bench_stream.py``).
+EXPORT_CHUNK_FRAMES = 1 << 18
 
 #: Samples of each signal kept for the summary's unit and quantity checks.
 SKETCH_SAMPLES = 1024
@@ -164,7 +169,7 @@ def _message_frames(rec: Recording) -> dict[tuple[str, int], int]:
 
 def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLike[str], *,
                    channel_map: ChannelMap | None = None, channel: int | str | None = None,
-                   chunk_frames: int = DEFAULT_CHUNK_FRAMES,
+                   chunk_frames: int | None = None,
                    progress: bool | None = None) -> StreamResult:
     """Decode ``log_path`` with ``dbc`` chunk by chunk into the export ``output``.
 
@@ -183,7 +188,9 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
     channel
         Decode only this channel (dctval's number or the log's name for it).
     chunk_frames
-        Frames per chunk; memory grows with it, speed hardly.
+        Frames per chunk; memory grows with it. Default: :data:`EXPORT_CHUNK_FRAMES` for
+        Parquet and MF4, :data:`~dctval.io.stream.DEFAULT_CHUNK_FRAMES` for CSV (whose wide
+        table takes 8 B per row and signal).
     progress
         Progress bar on a terminal.
 
@@ -203,6 +210,8 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
     log_path = Path(log_path)
     hasher = _hash_in_background(log_path)
     suffix = output.suffix.lower()
+    if chunk_frames is None:
+        chunk_frames = DEFAULT_CHUNK_FRAMES if suffix == ".csv" else EXPORT_CHUNK_FRAMES
     totals = _Totals()
     columns: dict[Key, _Column] = {}
     stats: dict[Key, SignalStats] = {}
@@ -212,6 +221,7 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
     chunks = 0
     report = None
     channel_no: int | None = None
+    plans: dict = {}  # the messages' decoding plans, built once for all chunks
     sink: ParquetSpool | Mf4Sink
     with atomic_path(output) as tmp:
         sink = (Mf4Sink(tmp) if suffix == ".mf4"
@@ -227,7 +237,8 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
                     start = float(chunk.timestamp[0])
                 chunks += 1
                 rec = _decode(chunk, dbc, channel_map=channel_map, channel=channel_no,
-                              progress=False, hasher=(None, {}), require_match=False)
+                              progress=False, hasher=(None, {}), require_match=False,
+                              plans=plans)
                 totals.add(rec, chunk)
                 for (message, ch), n in _message_frames(rec).items():
                     per = totals.message_frames.setdefault(message, {})
