@@ -4,7 +4,8 @@
 :func:`dctval.io.writers.write_recording` in bounded memory: each chunk of
 :func:`dctval.io.stream.frame_chunks` is decoded with the same vectorised decoder and
 converted with the same :func:`~dctval.io.writers.export_signals`; its rows are appended to
-the output (Parquet: one row group per chunk). The result has the same columns, names, units
+the output (Parquet: one row group per chunk, a row per channel group of the chunk, the layout of
+:mod:`dctval.io.export_layout`; CSV: the wide table). The result has the same columns, names, units
 and time convention (seconds relative to the first frame, the absolute start in the metadata)
 as the in-memory export, as long as the log's timestamps never go back across a chunk boundary
 (the in-memory export sorts the whole log by time, the streamed one each chunk; a log whose

@@ -1,9 +1,10 @@
 """Where :mod:`dctval.io.stream_decode` puts each decoded chunk: Parquet segments or MF4.
 
 A chunk arrives as ``{key: (relative times [s], values)}`` with ``key`` = (message, signal,
-channel or -1). :class:`ParquetSpool` builds the export's wide table of the chunk (the outer
-join on time of :func:`dctval.io.writers.write_recording`) column by column, zero-copy into
-Arrow, and appends it as one row group; a chunk that brings a new column starts a new segment
+channel or -1). :class:`ParquetSpool` builds the chunk's table zero-copy into Arrow — for
+Parquet one row per channel group (:func:`dctval.io.export_layout.group_table`), for CSV the
+wide table (the outer join on time of :func:`dctval.io.writers.write_recording`, column by
+column) — and appends it as one row group; a chunk that brings a new column starts a new segment
 file. :meth:`ParquetSpool.finish` renames the single segment into place or rewrites the
 segments into the final columns, or writes the CSV. :class:`Mf4Sink` appends to asammdf.
 """

@@ -426,10 +426,11 @@ def _export_parquet_groups(signals: list[Any], path: Path, meta: dict) -> None:
     pq.write_table(group_table(groups_of(signals), schema), path, **PARQUET_OPTIONS)
 
 
-#: Parquet writer options of the exports: dictionary encoding (pyarrow's default) costs ~10 %
-#: of the write time and saves little on float values of decoded signals; the small text
-#: column ``message`` is dictionary-encoded.
-PARQUET_OPTIONS: dict[str, Any] = {"use_dictionary": ["message"]}
+#: Parquet writer options of the exports: pyarrow's defaults (dictionary encoding, snappy,
+#: statistics). Measured on the grouped layout (2 M frames, ``benchmarks/bench_stream.py``'s
+#: log): 0.53 s and 30 MB; without dictionary 0.52 s and 62 MB (decoded CAN values are few
+#: distinct raw steps × a factor); uncompressed plain 0.32 s but 144 MB; zstd(1) 0.78 s.
+PARQUET_OPTIONS: dict[str, Any] = {}
 
 
 def _export_mf4(signals: list[Any], path: Path, start: float, meta: dict) -> None:
