@@ -12,6 +12,13 @@ for 10 M frames) and deleted afterwards unless ``--keep``. Each measurement is a
 ``python -m dctval decode`` subprocess; its wall time and peak RSS come from ``os.wait4``
 (the child's own ``ru_maxrss``). ``--in-memory`` also times the in-memory path
 (``read_frames`` + ``decode`` + ``write_recording``) on the smallest log, for the ratio.
+
+Printed per log: frames/s end to end (the subprocess's wall time) and after startup (minus the
+wall time of a 5000-frame decode: interpreter, imports, DBC, ~3 s), peak RSS, and, for the
+smallest log, in one process after a warm-up (best of 3): read, read + decode, the streamed
+export, and for Parquet the same export in the earlier wide layout with its settings (one row
+per frame, 81 mostly null columns, no dictionary, chunks of 65536 frames), with the ratios
+against it and against the 2 M frames/s target.
 """
 
 from __future__ import annotations
@@ -110,17 +117,37 @@ from dctval.io.stream_decode import decode_to_file
 log, warm, dbc, out = sys.argv[1:5]
 db = load_dbc(dbc)
 decode_to_file(warm, db, out)
-def clock(label, work):
-    w, c = time.perf_counter(), time.process_time()
-    n = work()
-    w, c = time.perf_counter() - w, time.process_time() - c
-    print(f"  in process, {label:22s}: {n / w / 1e6:5.2f} M frames/s ({w:.2f} s wall, "
-          f"{c:.2f} s CPU)", flush=True)
+def clock(label, work, repeat=3):
+    # best of `repeat` runs (the machine is shared): M frames/s
+    best = None
+    for _ in range(repeat):
+        w, c = time.perf_counter(), time.process_time()
+        n = work()
+        w, c = time.perf_counter() - w, time.process_time() - c
+        if best is None or w < best[0]:
+            best = (w, c)
+    w, c = best
+    print(f"  in process, {label:26s}: {n / w / 1e6:5.2f} M frames/s ({w:.2f} s wall, "
+          f"{c:.2f} s CPU, best of {repeat})", flush=True)
+    return n / w / 1e6
 clock("read (chunks)", lambda: sum(len(c) for c in frame_chunks(log)))
 clock("read + decode (chunks)", lambda: sum(len(c) for c in frame_chunks(log) if _decode(
     c, db, channel_map=None, channel=None, progress=False, hasher=(None, {}),
     require_match=False) is not None))
-clock("streamed export", lambda: decode_to_file(log, db, out).metadata.counts["frames_read"])
+exported = clock("streamed export", lambda: decode_to_file(log, db, out).metadata.counts[
+    "frames_read"])
+if out.endswith(".parquet"):  # the earlier wide layout and its settings, for the ratio
+    import dctval.io.stream_decode as sd
+    import dctval.io.stream_sinks as sinks
+    spool, options = sd.ParquetSpool, sinks.PARQUET_OPTIONS
+    sd.ParquetSpool = lambda tmp, grouped=True: spool(tmp, grouped=False)
+    sinks.PARQUET_OPTIONS = {"use_dictionary": False}
+    wide = clock("... wide layout (before)", lambda: decode_to_file(
+        log, db, out, chunk_frames=1 << 16).metadata.counts["frames_read"], repeat=1)
+    sd.ParquetSpool, sinks.PARQUET_OPTIONS = spool, options
+    print(f"  grouped layout: {exported / wide:.1f}x the frames/s of the wide one", flush=True)
+print(f"  in process: {exported:.2f} M frames/s = {exported / 2.0:.2f}x the target of "
+      "2 M frames/s", flush=True)
 """
 
 IN_MEMORY = """
@@ -147,7 +174,10 @@ def main(argv: list[str] | None = None) -> int:
     warm = folder / "warm.blf"
     write_blf(warm, 5000)
     decode = [sys.executable, "-m", "dctval", "decode"]
-    run_child(decode + [str(warm), "--dbc", str(dbc), "-o", str(folder / f"w{args.suffix}")])
+    # the warm log's wall time is what a decode costs before its first frame (imports, DBC)
+    startup = min(run_child(decode + [str(warm), "--dbc", str(dbc), "-o",
+                                      str(folder / f"w{args.suffix}")])[0] for _ in range(3))
+    print(f"startup (python, imports, DBC; a 5000-frame decode): {startup:.2f} s", flush=True)
     results = []
     try:
         for n in sorted(args.frames):
@@ -163,7 +193,9 @@ def main(argv: list[str] | None = None) -> int:
                 return 1
             results.append((n, wall, rss, out.stat().st_size))
             print(f"streamed {n:>10} frames -> {args.suffix}: {n / wall / 1e6:5.2f} M frames/s "
-                  f"({wall:.2f} s wall, {LAST_CPU[0]:.2f} s CPU, with ~3 s of imports), "
+                  f"end to end ({wall:.2f} s wall, {LAST_CPU[0]:.2f} s CPU), "
+                  f"{n / max(wall - startup, 1e-9) / 1e6:5.2f} M frames/s after startup "
+                  f"({n / max(wall - startup, 1e-9) / 2e6:.2f}x the 2 M frames/s target), "
                   f"peak RSS {rss:6.0f} MB, output {out.stat().st_size / 1e6:.0f} MB",
                   flush=True)
             out.unlink()
