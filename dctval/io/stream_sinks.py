@@ -224,22 +224,14 @@ class ParquetSpool:
                 writer.write_table(table.cast(schema))
 
     def _csv(self, final: list[Key], names: dict[Key, str], meta: dict) -> None:
-        start = meta["start_time"]
-        when = (f"s POSIX ({meta['start_time_utc']})" if meta["clock"] == "POSIX"
-                else "s of the logger's clock")
-        with open(self.tmp, "w", encoding="utf-8", newline="") as fh:
-            fh.write(f"# dctval export: time [s] relative to start_time = {start!r} "
-                     f"{when}; source {meta['source_file']}\n")
-            first = True
-            for table in self._tables(final, names):
-                frame = table.to_pandas().set_index("time [s]")
-                frame.to_csv(fh, header=first)
-                first = False
-            if first:  # no rows at all: the header alone
-                import pandas as pd
+        from dctval.io.writers import csv_comment, csv_header, csv_rows
 
-                pd.DataFrame(columns=[names[k] for k in final],
-                             index=pd.Index([], name="time [s]")).to_csv(fh)
+        with open(self.tmp, "w", encoding="utf-8", newline="") as fh:
+            fh.write(csv_comment(meta))
+            fh.write(csv_header([names[k] for k in final]))
+            for table in self._tables(final, names):
+                columns = [c.to_numpy() for c in table.itercolumns()]  # null → NaN
+                fh.write(csv_rows(columns[0], columns[1:]))
 
     def close(self) -> None:
         try:

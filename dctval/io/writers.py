@@ -373,14 +373,79 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
             frame = _frame(signals, rate)
             if suffix == ".csv":
                 with open(tmp, "w", encoding="utf-8", newline="") as fh:
-                    when = (f"s POSIX ({meta['start_time_utc']})" if clock == "POSIX"
-                            else "s of the logger's clock")
-                    fh.write(f"# dctval export: time [s] relative to start_time = {start!r} "
-                             f"{when}; source {meta['source_file']}\n")
-                    frame.to_csv(fh)
+                    fh.write(csv_comment(meta))
+                    fh.write(csv_header([str(c) for c in frame.columns]))
+                    times = frame.index.to_numpy(np.float64)
+                    columns = [frame[c].to_numpy(np.float64) for c in frame.columns]
+                    for lo in range(0, times.size, _CSV_ROWS):
+                        fh.write(csv_rows(times[lo:lo + _CSV_ROWS],
+                                          [c[lo:lo + _CSV_ROWS] for c in columns]))
             else:
                 _export_parquet(frame, tmp, meta)
     return path
+
+
+def csv_comment(meta: dict) -> str:
+    """The ``#`` line above a CSV export's header: the absolute start and the source."""
+    when = (f"s POSIX ({meta['start_time_utc']})" if meta["clock"] == "POSIX"
+            else "s of the logger's clock")
+    return (f"# dctval export: time [s] relative to start_time = {meta['start_time']!r} "
+            f"{when}; source {meta['source_file']}\n")
+
+
+def csv_header(names: list[str]) -> str:
+    """The CSV header line (``time [s]`` and the column names, quoted where needed)."""
+    import csv
+    import io
+
+    text = io.StringIO()
+    csv.writer(text, lineterminator="\n").writerow(["time [s]", *names])
+    return text.getvalue()
+
+
+def csv_rows(times: np.ndarray, columns: list[np.ndarray]) -> str:
+    """Rows of a wide CSV export: the time, then each column's value, empty where NaN.
+
+    The text pandas' ``to_csv`` writes for float64 columns (shortest round-trip ``repr``,
+    ``na_rep=""``), ~20× faster: the rows are formatted per pattern of filled columns (in a
+    decoded log a row is filled in one message's columns, so there are few patterns) with one
+    ``%`` template, and each float is formatted once.
+    """
+    n = times.size
+    if n == 0:
+        return ""
+    m = len(columns)
+    valid = np.empty((n, m), bool)
+    for j, col in enumerate(columns):
+        np.logical_not(np.isnan(col), out=valid[:, j])
+    packed = np.packbits(valid, axis=1)
+    keys = np.ascontiguousarray(packed).view(np.dtype((np.void, packed.shape[1]))).ravel()
+    patterns, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    inverse = inverse.ravel()
+    out = np.empty(n, object)
+    order = np.argsort(inverse, kind="stable")
+    bounds = np.searchsorted(inverse[order], np.arange(patterns.size + 1))
+    for p in range(patterns.size):
+        rows = order[bounds[p]:bounds[p + 1]]
+        filled = set(np.flatnonzero(valid[first[p]]).tolist())
+        template = "%s" + "".join(",%s" if j in filled else "," for j in range(m)) + "\n"
+        fields = [_reprs(times[rows])] + [_reprs(columns[j][rows]) for j in sorted(filled)]
+        out[rows] = [template % row for row in zip(*fields)]
+    return "".join(out.tolist())
+
+
+def _reprs(values: np.ndarray) -> list[str]:
+    """``repr`` of each float, each distinct value formatted once (decoded signals repeat a few
+    raw steps; a shortest round-trip repr costs ~1 µs)."""
+    if values.size < 64:
+        return [repr(v) for v in values.tolist()]
+    # distinct bit patterns: -0.0 and 0.0 are written differently
+    bits, inverse = np.unique(np.ascontiguousarray(values, np.float64).view(np.int64),
+                              return_inverse=True)
+    if bits.size * 2 > values.size:
+        return [repr(v) for v in values.tolist()]
+    texts = np.array([repr(v) for v in bits.view(np.float64).tolist()], dtype=object)
+    return texts[inverse.ravel()].tolist()
 
 
 def _utc(start: float) -> str:
@@ -425,6 +490,9 @@ def _export_parquet_groups(signals: list[Any], path: Path, meta: dict) -> None:
                             {b"dctval": dumps(meta, indent=None).encode()})
     pq.write_table(group_table(groups_of(signals), schema), path, **PARQUET_OPTIONS)
 
+
+#: Rows of a CSV export formatted at a time (bounds the text held in memory).
+_CSV_ROWS = 65536
 
 #: Parquet writer options of the exports: pyarrow's defaults (dictionary encoding, snappy,
 #: statistics). Measured on the grouped layout (2 M frames, ``benchmarks/bench_stream.py``'s

@@ -187,3 +187,24 @@ def test_parquet_holds_one_channel_group_per_message(tmp_path) -> None:
     for (t_abs, values), column in zip(_expected(rec).values(), names):
         np.testing.assert_array_equal(signals[column].index.to_numpy(), t_abs - START)
         np.testing.assert_array_equal(signals[column].to_numpy(), values)
+
+
+def test_csv_rows_are_the_text_pandas_writes() -> None:
+    """The fast CSV formatter writes exactly pandas' ``to_csv`` text (repr, NaN empty)."""
+    import io
+
+    from dctval.io.writers import csv_header, csv_rows
+
+    rng = np.random.default_rng(2)
+    n = 3000
+    times = np.sort(rng.random(n)) * 100
+    steps = rng.integers(-3, 4, n) * 0.1  # few distinct values, -0.0 and 0.0 among them
+    steps[::7] = -0.0
+    columns = {"A.x [m/s]": np.where(np.arange(n) % 3 == 0, steps, np.nan),
+               "A,y [1]": np.where(np.arange(n) % 3 == 0, rng.random(n) * 1e-6, np.nan),
+               "B.z [K]": np.where(np.arange(n) % 3 != 0, rng.random(n) * 1e20, np.nan)}
+    frame = pd.DataFrame(columns, index=pd.Index(times, name="time [s]"))
+    want = io.StringIO()
+    frame.to_csv(want)
+    got = csv_header(list(columns)) + csv_rows(times, list(columns.values()))
+    assert got == want.getvalue()
