@@ -195,15 +195,18 @@ class ParquetSpool:
             return
         self._rewrite(schema, final)
 
-    def _tables(self, final: list[Key], names: dict[Key, str]):
-        """The spooled row groups in the final schema, one at a time."""
+    def _tables(self, final: list[Key], names: dict[Key, str], batch_rows: int | None = None):
+        """The spooled row groups (or batches of ``batch_rows`` rows) in the final schema, one
+        at a time."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
         for path, _keys, seg_names in self.files:
             pf = pq.ParquetFile(path)
-            for i in range(pf.num_row_groups):
-                table = pf.read_row_group(i)
+            parts = (pf.iter_batches(batch_size=batch_rows) if batch_rows
+                     else (pf.read_row_group(i) for i in range(pf.num_row_groups)))
+            for part in parts:
+                table = pa.Table.from_batches([part]) if batch_rows else part
                 n = table.num_rows
                 lead = list(GROUP_COLUMNS) if self.grouped else ["time [s]"]
                 arrays = [table.column(c) for c in lead]
@@ -229,7 +232,8 @@ class ParquetSpool:
         with open(self.tmp, "w", encoding="utf-8", newline="") as fh:
             fh.write(csv_comment(meta))
             fh.write(csv_header([names[k] for k in final]))
-            for table in self._tables(final, names):
+            # in batches of 8192 rows: the text and the columns as floats stay small
+            for table in self._tables(final, names, batch_rows=8192):
                 columns = [c.to_numpy() for c in table.itercolumns()]  # null → NaN
                 fh.write(csv_rows(columns[0], columns[1:]))
 
