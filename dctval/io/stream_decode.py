@@ -46,16 +46,21 @@ from dctval.io.decode import (
     channel_counts,
 )
 from dctval.io.frames import FrameTable
-from dctval.io.stream import DEFAULT_CHUNK_FRAMES, frame_chunks
+from dctval.io.stream import frame_chunks
 from dctval.io.stream_sinks import Key, Mf4Sink, ParquetSpool
 from dctval.io.writers import POSIX_AFTER, _utc, check_export_path, export_signals
 
-__all__ = ["EXPORT_CHUNK_FRAMES", "SignalStats", "StreamResult", "decode_to_file"]
+__all__ = ["CSV_CHUNK_FRAMES", "EXPORT_CHUNK_FRAMES", "SignalStats", "StreamResult",
+           "decode_to_file"]
 
 #: Frames per chunk of a Parquet or MF4 export: ~25 MB of frame columns, as much again for the
 #: decoded values; a quarter of it makes the per-chunk work (plans, conversions, one row group)
 #: cost ~20 % more time (2.4 vs 1.9 M frames/s in ``benchmarks/bench_stream.py``).
 EXPORT_CHUNK_FRAMES = 1 << 18
+
+#: Frames per chunk of a CSV export: its wide table takes 8 B per row and signal (~20 MB for
+#: 80 signals), spooled through Parquet before the text is written.
+CSV_CHUNK_FRAMES = 1 << 15
 
 #: Samples of each signal kept for the summary's unit and quantity checks.
 SKETCH_SAMPLES = 1024
@@ -190,8 +195,8 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
         Decode only this channel (dctval's number or the log's name for it).
     chunk_frames
         Frames per chunk; memory grows with it. Default: :data:`EXPORT_CHUNK_FRAMES` for
-        Parquet and MF4, :data:`~dctval.io.stream.DEFAULT_CHUNK_FRAMES` for CSV (whose wide
-        table takes 8 B per row and signal).
+        Parquet and MF4, :data:`CSV_CHUNK_FRAMES` for CSV (whose wide table takes 8 B per row
+        and signal).
     progress
         Progress bar on a terminal.
 
@@ -212,7 +217,7 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
     hasher = _hash_in_background(log_path)
     suffix = output.suffix.lower()
     if chunk_frames is None:
-        chunk_frames = DEFAULT_CHUNK_FRAMES if suffix == ".csv" else EXPORT_CHUNK_FRAMES
+        chunk_frames = CSV_CHUNK_FRAMES if suffix == ".csv" else EXPORT_CHUNK_FRAMES
     totals = _Totals()
     columns: dict[Key, _Column] = {}
     stats: dict[Key, SignalStats] = {}

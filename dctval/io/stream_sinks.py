@@ -196,27 +196,32 @@ class ParquetSpool:
         self._rewrite(schema, final)
 
     def _tables(self, final: list[Key], names: dict[Key, str], batch_rows: int | None = None):
-        """The spooled row groups (or batches of ``batch_rows`` rows) in the final schema, one
+        """The spooled row groups (or slices of ``batch_rows`` rows) in the final schema, one
         at a time."""
-        import pyarrow as pa
         import pyarrow.parquet as pq
 
         for path, _keys, seg_names in self.files:
             pf = pq.ParquetFile(path)
-            parts = (pf.iter_batches(batch_size=batch_rows) if batch_rows
-                     else (pf.read_row_group(i) for i in range(pf.num_row_groups)))
-            for part in parts:
-                table = pa.Table.from_batches([part]) if batch_rows else part
-                n = table.num_rows
-                lead = list(GROUP_COLUMNS) if self.grouped else ["time [s]"]
-                arrays = [table.column(c) for c in lead]
-                for k in final:
-                    arrays.append(table.column(seg_names[k]) if k in seg_names
-                                  else pa.chunked_array([pa.nulls(n, arrays[-1].type if
-                                                                  self.grouped
-                                                                  else pa.float64())]))
-                yield pa.Table.from_arrays(arrays, names=lead + [names[k] for k in final])
+            for i in range(pf.num_row_groups):
+                group = pf.read_row_group(i)
+                step = batch_rows or max(group.num_rows, 1)
+                for lo in range(0, group.num_rows, step):
+                    yield self._final(group.slice(lo, step), final, names, seg_names)
             pf.close()
+
+    def _final(self, table, final: list[Key], names: dict[Key, str],
+               seg_names: dict[Key, str]):
+        """A spooled table in the final schema."""
+        import pyarrow as pa
+
+        n = table.num_rows
+        lead = list(GROUP_COLUMNS) if self.grouped else ["time [s]"]
+        arrays = [table.column(c) for c in lead]
+        for k in final:
+            arrays.append(table.column(seg_names[k]) if k in seg_names
+                          else pa.chunked_array([pa.nulls(n, arrays[-1].type if self.grouped
+                                                          else pa.float64())]))
+        return pa.Table.from_arrays(arrays, names=lead + [names[k] for k in final])
 
     def _rewrite(self, schema, final: list[Key]) -> None:
         import pyarrow.parquet as pq
