@@ -139,29 +139,77 @@ DIMENSION_WORDS: dict[str, str] = {
 }
 
 
-#: The SI units dctval itself writes (its own recordings, exports, simulations) with pint's
-#: dimensionality in words: these need no pint (importing and building pint's registry costs
-#: 0.6 s, most of a ``dctval simulate``'s start-up). ``tests/core/test_units_si_table.py``
-#: checks every entry against pint.
-SI_DIMENSIONS: dict[str, str] = {
-    "1": "dimensionless",
-    "rad": "dimensionless",
-    "rad/s": "1 / [time]",
-    "rad/s²": "1 / [time] ** 2",
-    "Hz": "1 / [time]",
-    "s": "[time]",
-    "m": "[length]",
-    "m/s": "[length] / [time]",
-    "m/s²": "[length] / [time] ** 2",
-    "m/s³": "[length] / [time] ** 3",
-    "kg": "[mass]",
-    "kg/s": "[mass] / [time]",
-    "N": "[mass] * [length] / [time] ** 2",
-    "N·m": "[mass] * [length] ** 2 / [time] ** 2",
-    "J": "[mass] * [length] ** 2 / [time] ** 2",
-    "Pa": "[mass] / [length] / [time] ** 2",
-    "W": "[mass] * [length] ** 2 / [time] ** 3",
-    "K": "[temperature]",
+#: Conversions of the unit strings met most (dctval's own SI spellings and the common DBC
+#: spellings: rpm, km/h, degC, bar, Nm, % …) as ``text: (si_unit, factor, offset, dimension)``,
+#: so that decoding a log whose DBC uses only these never imports pint (its registry costs
+#: 0.6 s of every command's start-up). Each entry is what pint gives, checked entry by entry
+#: in ``tests/test_units_si_table.py``; any other text goes through pint.
+#: Texts read differently for a mapped acceleration (a bare ``mg`` is milli-g there).
+_ACCELERATION_READINGS = frozenset({"mg", "milli-g", "mG"})
+
+COMMON_UNITS: dict[str, tuple[str, float, float, str]] = {
+    "1": ("1", 1.0, 0.0, "dimensionless"),
+    "rad": ("rad", 1.0, 0.0, "dimensionless"),
+    "rad/s": ("rad/s", 1.0, 0.0, "1 / [time]"),
+    "rad/s²": ("rad/s²", 1.0, 0.0, "1 / [time] ** 2"),
+    "Hz": ("Hz", 1.0, 0.0, "1 / [time]"),
+    "s": ("s", 1.0, 0.0, "[time]"),
+    "m": ("m", 1.0, 0.0, "[length]"),
+    "m/s": ("m/s", 1.0, 0.0, "[length] / [time]"),
+    "m/s²": ("m/s²", 1.0, 0.0, "[length] / [time] ** 2"),
+    "m/s³": ("m/s³", 1.0, 0.0, "[length] / [time] ** 3"),
+    "kg": ("kg", 1.0, 0.0, "[mass]"),
+    "kg/s": ("kg/s", 1.0, 0.0, "[mass] / [time]"),
+    "N": ("N", 1.0, 0.0, "[mass] * [length] / [time] ** 2"),
+    "N·m": ("N·m", 1.0, 0.0, "[mass] * [length] ** 2 / [time] ** 2"),
+    "J": ("J", 1.0, 0.0, "[mass] * [length] ** 2 / [time] ** 2"),
+    "Pa": ("Pa", 1.0, 0.0, "[mass] / [length] / [time] ** 2"),
+    "W": ("W", 1.0, 0.0, "[mass] * [length] ** 2 / [time] ** 3"),
+    "K": ("K", 1.0, 0.0, "[temperature]"),
+    "rpm": ("rad/s", 0.10471975511965977, 0.0, "1 / [time]"),
+    "RPM": ("rad/s", 0.10471975511965977, 0.0, "1 / [time]"),
+    "1/min": ("rad/s", 0.10471975511965977, 0.0, "1 / [time]"),
+    "U/min": ("rad/s", 0.10471975511965977, 0.0, "1 / [time]"),
+    "km/h": ("m/s", 0.2777777777777778, 0.0, "[length] / [time]"),
+    "kph": ("m/s", 0.2777777777777778, 0.0, "[length] / [time]"),
+    "kmh": ("m/s", 0.2777777777777778, 0.0, "[length] / [time]"),
+    "m/s/s": ("m/s²", 1.0, 0.0, "[length] / [time] ** 2"),
+    "m/s^2": ("m/s²", 1.0, 0.0, "[length] / [time] ** 2"),
+    "m/s2": ("m/s²", 1.0, 0.0, "[length] / [time] ** 2"),
+    "degC": ("K", 1.0, 273.15, "[temperature]"),
+    "C": ("K", 1.0, 273.15, "[temperature]"),
+    "°C": ("K", 1.0, 273.15, "[temperature]"),
+    "bar": ("Pa", 100000.0, 0.0, "[mass] / [length] / [time] ** 2"),
+    "kPa": ("Pa", 1000.0, 0.0, "[mass] / [length] / [time] ** 2"),
+    "kpa": ("Pa", 1000.0, 0.0, "[mass] / [length] / [time] ** 2"),
+    "hPa": ("Pa", 100.0, 0.0, "[mass] / [length] / [time] ** 2"),
+    "mbar": ("Pa", 100.0, 0.0, "[mass] / [length] / [time] ** 2"),
+    "Nm": ("N·m", 1.0, 0.0, "[mass] * [length] ** 2 / [time] ** 2"),
+    "N.m": ("N·m", 1.0, 0.0, "[mass] * [length] ** 2 / [time] ** 2"),
+    "%": ("1", 0.01, 0.0, "dimensionless"),
+    "deg": ("rad", 0.017453292519943295, 0.0, "dimensionless"),
+    "°": ("rad", 0.017453292519943295, 0.0, "dimensionless"),
+    "deg/s": ("rad/s", 0.017453292519943295, 0.0, "1 / [time]"),
+    "g": ("m/s²", 9.80665, 0.0, "[length] / [time] ** 2"),
+    "V": ("V", 1.0, 0.0, "[mass] * [length] ** 2 / [time] ** 3 / [current]"),
+    "mV": ("V", 0.001, 0.0, "[mass] * [length] ** 2 / [time] ** 3 / [current]"),
+    "A": ("A", 1.0, 0.0, "[current]"),
+    "mA": ("A", 0.001, 0.0, "[current]"),
+    "mm": ("m", 0.001, 0.0, "[length]"),
+    "cm": ("m", 0.01, 0.0, "[length]"),
+    "km": ("m", 1000.0, 0.0, "[length]"),
+    "ms": ("s", 0.001, 0.0, "[time]"),
+    "us": ("s", 1e-06, 0.0, "[time]"),
+    "min": ("s", 60.0, 0.0, "[time]"),
+    "h": ("s", 3600.0, 0.0, "[time]"),
+    "kW": ("W", 1000.0, 0.0, "[mass] * [length] ** 2 / [time] ** 3"),
+    "kg/h": ("kg/s", 0.0002777777777777778, 0.0, "[mass] / [time]"),
+    "g/s": ("kg/s", 0.001, 0.0, "[mass] / [time]"),
+    "l": ("m³", 0.0010000000000000002, 0.0, "[length] ** 3"),
+    "l/h": ("m³/s", 2.7777777777777787e-07, 0.0, "[length] ** 3 / [time]"),
+    "kHz": ("Hz", 1000.0, 0.0, "1 / [time]"),
+    "mm/s": ("m/s", 0.001, 0.0, "[length] / [time]"),
+    "kN": ("N", 1000.0, 0.0, "[mass] * [length] / [time] ** 2"),
 }
 
 
@@ -263,9 +311,11 @@ def parse_unit(text: str | None, acceleration: bool = False) -> UnitConversion:
         return UnitConversion(text=raw, si_unit="1", dimension="dimensionless")
     if key.lower() in NOT_UNITS or not _UNIT_CHARS.match(key):
         return _no_unit(raw)
-    if key == raw and key in SI_DIMENSIONS:
-        return UnitConversion(raw, raw, 1.0, 0.0, True, SI_DIMENSIONS[key])
-    if acceleration and key in ("mg", "milli-g", "mG"):
+    known = COMMON_UNITS.get(raw)
+    if known is not None and not (acceleration and raw in _ACCELERATION_READINGS):
+        si_unit, factor, offset, dimension = known
+        return UnitConversion(raw, si_unit, factor, offset, True, dimension)
+    if acceleration and key in _ACCELERATION_READINGS:
         key = "millistandard_gravity"
     lowered = {k.lower(): v for k, v in ALIASES.items()}
     expr = ALIASES.get(key) or lowered.get(key.lower()) or key
