@@ -42,6 +42,11 @@ def add_parser(subparsers) -> None:
     add_dbc_arguments(parser)
     parser.add_argument("-o", "--output", type=Path, metavar="OUT",
                         help="write the decoded signals in SI units: .csv, .parquet or .mf4")
+    parser.add_argument("--parquet-layout", choices=("groups", "wide"), default="groups",
+                        help="layout of a .parquet output: groups (default) = one row per "
+                        "message and chunk with list columns, fast; wide = one flat row per "
+                        "distinct time, null where a signal has no sample, what any tool "
+                        "reads as a table, 2-4x slower")
     parser.add_argument("--channel", metavar="CH",
                         help="decode only CAN channel CH (a DBC bound to one bus), named as the "
                         "log names it: CAN1 or 1 for a Vector log's first channel, can0 for "
@@ -225,7 +230,7 @@ def run(args: argparse.Namespace) -> int:
     rec = decode(frames, dbc, channel_map=channel_map, channel=args.channel)
     print("\n".join(summary_lines(rec)))
     if out is not None:
-        write_recording(rec, out)
+        write_recording(rec, out, parquet_layout=args.parquet_layout)
         print(f"wrote {out}")
     if args.fail_on_warning and data_warnings(rec):
         return 1
@@ -237,7 +242,7 @@ def _run_streamed(args: argparse.Namespace, dbc, channel_map) -> int:
     from dctval.io.stream_decode import decode_to_file
 
     result = decode_to_file(args.log, dbc, args.output, channel_map=channel_map,
-                            channel=args.channel)
+                            channel=args.channel, parquet_layout=args.parquet_layout)
     lines = stream_lines(result)
     print("\n".join(lines))
     print(f"wrote {result.output}")

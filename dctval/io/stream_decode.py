@@ -48,7 +48,13 @@ from dctval.io.decode import (
 from dctval.io.frames import FrameTable
 from dctval.io.stream import frame_chunks
 from dctval.io.stream_sinks import Key, Mf4Sink, ParquetSpool
-from dctval.io.writers import POSIX_AFTER, _utc, check_export_path, export_signals
+from dctval.io.writers import (
+    POSIX_AFTER,
+    _utc,
+    check_export_path,
+    check_parquet_layout,
+    export_signals,
+)
 
 __all__ = ["CSV_CHUNK_FRAMES", "EXPORT_CHUNK_FRAMES", "SignalStats", "StreamResult",
            "decode_to_file"]
@@ -176,7 +182,8 @@ def _message_frames(rec: Recording) -> dict[tuple[str, int], int]:
 def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLike[str], *,
                    channel_map: ChannelMap | None = None, channel: int | str | None = None,
                    chunk_frames: int | None = None,
-                   progress: bool | None = None) -> StreamResult:
+                   progress: bool | None = None,
+                   parquet_layout: str = "groups") -> StreamResult:
     """Decode ``log_path`` with ``dbc`` chunk by chunk into the export ``output``.
 
     Parameters
@@ -199,6 +206,10 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
         and signal).
     progress
         Progress bar on a terminal.
+    parquet_layout
+        ``"groups"`` (default): one channel group per message (:mod:`dctval.io.export_layout`);
+        ``"wide"``: the flat table of the CSV export (a row per distinct time, null where a
+        signal has no sample), readable by any Parquet tool as it is, 2–4× slower to write.
 
     Raises
     ------
@@ -208,6 +219,7 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
     from dctval.io.decode import load_dbc
 
     output = check_export_path(output)
+    check_parquet_layout(parquet_layout)
     if isinstance(dbc, (str, PathLike, list, tuple)):
         dbc = load_dbc(dbc)
     if isinstance(dbc, Mapping):
@@ -231,7 +243,8 @@ def decode_to_file(log_path: str | PathLike[str], dbc: Any, output: str | PathLi
     sink: ParquetSpool | Mf4Sink
     with atomic_path(output) as tmp:
         sink = (Mf4Sink(tmp) if suffix == ".mf4"
-                else ParquetSpool(tmp, grouped=suffix == ".parquet"))
+                else ParquetSpool(tmp, grouped=suffix == ".parquet"
+                                  and parquet_layout == "groups"))
         try:
             for chunk in frame_chunks(log_path, chunk_frames=chunk_frames, progress=progress):
                 report = chunk.report

@@ -323,7 +323,20 @@ def _replace(sig: Any, **changes: Any) -> Any:
     return dataclasses.replace(sig, **changes)
 
 
-def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None = None) -> Path:
+#: Layouts of a Parquet export without resampling (see :func:`write_recording`).
+PARQUET_LAYOUTS = ("groups", "wide")
+
+
+def check_parquet_layout(layout: str) -> str:
+    """``layout`` if it is one of :data:`PARQUET_LAYOUTS`, else :class:`InputError`."""
+    if layout not in PARQUET_LAYOUTS:
+        raise InputError(None, f"unknown Parquet layout {layout!r}; choose "
+                         f"{' or '.join(PARQUET_LAYOUTS)}", "--parquet-layout")
+    return layout
+
+
+def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None = None,
+                    parquet_layout: str = "groups") -> Path:
     """Write a decoded :class:`~dctval.core.recording.Recording` as CSV, Parquet or MF4.
 
     Time is written in full precision as seconds relative to the recording's start (the first
@@ -348,6 +361,10 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
     rate
         Resample onto one uniform time base of this rate [Hz] (CSV and Parquet); ``None``
         keeps every sample time (an outer join, empty where a signal has no sample).
+    parquet_layout
+        Parquet without ``rate``: ``"groups"`` (one channel group per message, the default)
+        or ``"wide"`` (the CSV's flat table, null where a signal has no sample: what any
+        Parquet tool reads as a table, 2–4× slower to write for a log of many messages).
 
     Returns
     -------
@@ -356,6 +373,7 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
     """
 
     path = check_export_path(path)
+    check_parquet_layout(parquet_layout)
     start = float(rec.metadata.start_time)
     signals = [_replace(s, t=s.t - start) for s in export_signals(rec)]
     clock = "POSIX" if start >= POSIX_AFTER else "logger clock"
@@ -367,7 +385,7 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
         suffix = path.suffix.lower()
         if suffix == ".mf4":
             _export_mf4(signals, tmp, start, meta)
-        elif suffix == ".parquet" and rate is None:
+        elif suffix == ".parquet" and rate is None and parquet_layout == "groups":
             _export_parquet_groups(signals, tmp, meta)
         else:
             frame = _frame(signals, rate)

@@ -127,6 +127,16 @@ def test_output_files_in_si(blf_log, tmp_path, suffix, capsys):
     assert "ACC_Body.ACC_X [m/s²]" in frame.columns
 
 
+def test_wide_parquet_layout_reads_as_a_plain_table(blf_log, tmp_path, capsys):
+    grouped, wide = tmp_path / "grouped.parquet", tmp_path / "wide.parquet"
+    assert main(["decode", str(blf_log), "-o", str(grouped)]) == 0
+    assert main(["decode", str(blf_log), "-o", str(wide), "--parquet-layout", "wide"]) == 0
+    pd.testing.assert_frame_equal(pd.read_parquet(wide), read_parquet_export(grouped),
+                                  check_exact=True)
+    with pytest.raises(SystemExit):
+        main(["decode", str(blf_log), "-o", str(wide), "--parquet-layout", "tall"])
+
+
 def test_asc_and_candump_give_same_counts(tmp_path, capsys):
     for suffix in (".asc", ".log"):
         path = write(tmp_path / f"launch{suffix}")

@@ -254,3 +254,33 @@ def test_a_dbc_of_another_bus_fails_as_in_memory(tmp_path, long_blf) -> None:
     assert "matches none of the" in str(streamed.value)
     assert str(streamed.value).split("ids in")[0] == str(memory.value).split("ids in")[0]
     assert not list(tmp_path.iterdir())  # nothing written, no segment left
+
+
+def test_wide_parquet_layout_is_a_flat_table_streamed_and_in_memory(tmp_path, long_blf,
+                                                                    db) -> None:
+    """``--parquet-layout wide``: plain ``pd.read_parquet`` gives the flat table, the same from
+    the streamed and the in-memory export, and the same table as the grouped file read back
+    with :func:`read_parquet_export`."""
+    cmap = ChannelMap({"engine_speed": "EMS.EngSpd", "vehicle_speed": "ESP.VehSpd"})
+    rec = decode(read_frames(long_blf), db, channel_map=cmap)
+    memory = write_recording(rec, tmp_path / "memory.parquet", parquet_layout="wide")
+    stream = decode_to_file(long_blf, db, tmp_path / "stream.parquet", channel_map=cmap,
+                            chunk_frames=7_000, parquet_layout="wide").output
+    grouped = write_recording(rec, tmp_path / "grouped.parquet")
+    flat_memory = pd.read_parquet(memory)
+    flat_stream = pd.read_parquet(stream)
+    assert flat_stream.columns[0] == "time [s]"
+    assert all(dtype == np.float64 for dtype in flat_stream.dtypes)     # no list columns
+    pd.testing.assert_frame_equal(flat_stream, flat_memory, check_exact=True)
+    pd.testing.assert_frame_equal(flat_stream, read_parquet_export(grouped), check_exact=True)
+    for path in (memory, stream):
+        meta = json.loads(pq.read_schema(path).metadata[b"dctval"])
+        assert meta["start_time"] == pytest.approx(rec.metadata.start_time, abs=1e-9)
+
+
+def test_unknown_parquet_layout_is_refused_before_reading(tmp_path, long_blf, db) -> None:
+    from dctval.core.errors import InputError
+
+    with pytest.raises(InputError, match="Parquet layout 'tall'"):
+        decode_to_file(long_blf, db, tmp_path / "x.parquet", parquet_layout="tall")
+    assert not (tmp_path / "x.parquet").exists()
