@@ -323,7 +323,20 @@ def _replace(sig: Any, **changes: Any) -> Any:
     return dataclasses.replace(sig, **changes)
 
 
-def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None = None) -> Path:
+#: Layouts of a Parquet export without resampling (see :func:`write_recording`).
+PARQUET_LAYOUTS = ("groups", "wide")
+
+
+def check_parquet_layout(layout: str) -> str:
+    """``layout`` if it is one of :data:`PARQUET_LAYOUTS`, else :class:`InputError`."""
+    if layout not in PARQUET_LAYOUTS:
+        raise InputError(None, f"unknown Parquet layout {layout!r}; choose "
+                         f"{' or '.join(PARQUET_LAYOUTS)}", "--parquet-layout")
+    return layout
+
+
+def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None = None,
+                    parquet_layout: str = "groups") -> Path:
     """Write a decoded :class:`~dctval.core.recording.Recording` as CSV, Parquet or MF4.
 
     Time is written in full precision as seconds relative to the recording's start (the first
@@ -334,6 +347,11 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
     so that it reads back to the same float64. The file appears only when complete (written
     beside it, then renamed).
 
+    Layouts: CSV is one wide table (a row per distinct time, an outer join, empty where a signal
+    has no sample); Parquet without ``rate`` holds one channel group per message (see
+    :mod:`dctval.io.export_layout`; :func:`~dctval.io.export_layout.read_parquet_export` reads
+    it back as the wide table), with ``rate`` the wide table; MF4 one channel group per time base.
+
     Parameters
     ----------
     rec
@@ -343,6 +361,10 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
     rate
         Resample onto one uniform time base of this rate [Hz] (CSV and Parquet); ``None``
         keeps every sample time (an outer join, empty where a signal has no sample).
+    parquet_layout
+        Parquet without ``rate``: ``"groups"`` (one channel group per message, the default)
+        or ``"wide"`` (the CSV's flat table, null where a signal has no sample: what any
+        Parquet tool reads as a table, 2–4× slower to write for a log of many messages).
 
     Returns
     -------
@@ -351,6 +373,7 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
     """
 
     path = check_export_path(path)
+    check_parquet_layout(parquet_layout)
     start = float(rec.metadata.start_time)
     signals = [_replace(s, t=s.t - start) for s in export_signals(rec)]
     clock = "POSIX" if start >= POSIX_AFTER else "logger clock"
@@ -362,18 +385,85 @@ def write_recording(rec: Any, path: str | PathLike[str], *, rate: float | None =
         suffix = path.suffix.lower()
         if suffix == ".mf4":
             _export_mf4(signals, tmp, start, meta)
+        elif suffix == ".parquet" and rate is None and parquet_layout == "groups":
+            _export_parquet_groups(signals, tmp, meta)
         else:
             frame = _frame(signals, rate)
             if suffix == ".csv":
                 with open(tmp, "w", encoding="utf-8", newline="") as fh:
-                    when = (f"s POSIX ({meta['start_time_utc']})" if clock == "POSIX"
-                            else "s of the logger's clock")
-                    fh.write(f"# dctval export: time [s] relative to start_time = {start!r} "
-                             f"{when}; source {meta['source_file']}\n")
-                    frame.to_csv(fh)
+                    fh.write(csv_comment(meta))
+                    fh.write(csv_header([str(c) for c in frame.columns]))
+                    times = frame.index.to_numpy(np.float64)
+                    columns = [frame[c].to_numpy(np.float64) for c in frame.columns]
+                    for lo in range(0, times.size, _CSV_ROWS):
+                        fh.write(csv_rows(times[lo:lo + _CSV_ROWS],
+                                          [c[lo:lo + _CSV_ROWS] for c in columns]))
             else:
                 _export_parquet(frame, tmp, meta)
     return path
+
+
+def csv_comment(meta: dict) -> str:
+    """The ``#`` line above a CSV export's header: the absolute start and the source."""
+    when = (f"s POSIX ({meta['start_time_utc']})" if meta["clock"] == "POSIX"
+            else "s of the logger's clock")
+    return (f"# dctval export: time [s] relative to start_time = {meta['start_time']!r} "
+            f"{when}; source {meta['source_file']}\n")
+
+
+def csv_header(names: list[str]) -> str:
+    """The CSV header line (``time [s]`` and the column names, quoted where needed)."""
+    import csv
+    import io
+
+    text = io.StringIO()
+    csv.writer(text, lineterminator="\n").writerow(["time [s]", *names])
+    return text.getvalue()
+
+
+def csv_rows(times: np.ndarray, columns: list[np.ndarray]) -> str:
+    """Rows of a wide CSV export: the time, then each column's value, empty where NaN.
+
+    The text pandas' ``to_csv`` writes for float64 columns (shortest round-trip ``repr``,
+    ``na_rep=""``), ~20× faster: the rows are formatted per pattern of filled columns (in a
+    decoded log a row is filled in one message's columns, so there are few patterns) with one
+    ``%`` template, and each float is formatted once.
+    """
+    n = times.size
+    if n == 0:
+        return ""
+    m = len(columns)
+    valid = np.empty((n, m), bool)
+    for j, col in enumerate(columns):
+        np.logical_not(np.isnan(col), out=valid[:, j])
+    packed = np.packbits(valid, axis=1)
+    keys = np.ascontiguousarray(packed).view(np.dtype((np.void, packed.shape[1]))).ravel()
+    patterns, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    inverse = inverse.ravel()
+    out = np.empty(n, object)
+    order = np.argsort(inverse, kind="stable")
+    bounds = np.searchsorted(inverse[order], np.arange(patterns.size + 1))
+    for p in range(patterns.size):
+        rows = order[bounds[p]:bounds[p + 1]]
+        filled = set(np.flatnonzero(valid[first[p]]).tolist())
+        template = "%s" + "".join(",%s" if j in filled else "," for j in range(m)) + "\n"
+        fields = [_reprs(times[rows])] + [_reprs(columns[j][rows]) for j in sorted(filled)]
+        out[rows] = [template % row for row in zip(*fields)]
+    return "".join(out.tolist())
+
+
+def _reprs(values: np.ndarray) -> list[str]:
+    """``repr`` of each float, each distinct value formatted once (decoded signals repeat a few
+    raw steps; a shortest round-trip repr costs ~1 µs)."""
+    if values.size < 64:
+        return [repr(v) for v in values.tolist()]
+    # distinct bit patterns: -0.0 and 0.0 are written differently
+    bits, inverse = np.unique(np.ascontiguousarray(values, np.float64).view(np.int64),
+                              return_inverse=True)
+    if bits.size * 2 > values.size:
+        return [repr(v) for v in values.tolist()]
+    texts = np.array([repr(v) for v in bits.view(np.float64).tolist()], dtype=object)
+    return texts[inverse.ravel()].tolist()
 
 
 def _utc(start: float) -> str:
@@ -406,6 +496,27 @@ def _export_parquet(frame: Any, path: Path, meta: dict) -> None:
     schema_meta = dict(table.schema.metadata or {})
     schema_meta[b"dctval"] = dumps(meta, indent=None).encode()
     pq.write_table(table.replace_schema_metadata(schema_meta), path)
+
+
+def _export_parquet_groups(signals: list[Any], path: Path, meta: dict) -> None:
+    """The channel-group layout of :mod:`dctval.io.export_layout`, one row per group."""
+    import pyarrow.parquet as pq
+
+    from dctval.io.export_layout import group_table, groups_of, parquet_schema
+
+    schema = parquet_schema([s.name for s in signals],
+                            {b"dctval": dumps(meta, indent=None).encode()})
+    pq.write_table(group_table(groups_of(signals), schema), path, **PARQUET_OPTIONS)
+
+
+#: Rows of a CSV export formatted at a time (bounds the text held in memory).
+_CSV_ROWS = 65536
+
+#: Parquet writer options of the exports: pyarrow's defaults (dictionary encoding, snappy,
+#: statistics). Measured on the grouped layout (2 M frames, ``benchmarks/bench_stream.py``'s
+#: log): 0.53 s and 30 MB; without dictionary 0.52 s and 62 MB (decoded CAN values are few
+#: distinct raw steps × a factor); uncompressed plain 0.32 s but 144 MB; zstd(1) 0.78 s.
+PARQUET_OPTIONS: dict[str, Any] = {}
 
 
 def _export_mf4(signals: list[Any], path: Path, start: float, meta: dict) -> None:

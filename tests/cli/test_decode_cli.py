@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 
 from dctval.cli import main
+from dctval.io.export_layout import read_parquet_export
 
 REPO = Path(__file__).resolve().parents[2]
 RIG_DBC = REPO / "dbc" / "dctval_rig.dbc"
@@ -118,12 +119,22 @@ def test_output_files_in_si(blf_log, tmp_path, suffix, capsys):
     out = tmp_path / f"decoded{suffix}"
     assert main(["decode", str(blf_log), "-o", str(out)]) == 0
     assert f"wrote {out}" in capsys.readouterr().out
-    frame = pd.read_csv(out, comment="#") if suffix == ".csv" else pd.read_parquet(out)
+    frame = pd.read_csv(out, comment="#") if suffix == ".csv" else read_parquet_export(out)
     col = "TCU_1.TCU_InputSpeed [rad/s]"
     values = frame[col].dropna().to_numpy()
     expected = (800 + 1000 * np.arange(100) * 0.01) * 2 * np.pi / 60
     assert np.allclose(values, expected, atol=0.25 * 2 * np.pi / 60)
     assert "ACC_Body.ACC_X [m/s²]" in frame.columns
+
+
+def test_wide_parquet_layout_reads_as_a_plain_table(blf_log, tmp_path, capsys):
+    grouped, wide = tmp_path / "grouped.parquet", tmp_path / "wide.parquet"
+    assert main(["decode", str(blf_log), "-o", str(grouped)]) == 0
+    assert main(["decode", str(blf_log), "-o", str(wide), "--parquet-layout", "wide"]) == 0
+    pd.testing.assert_frame_equal(pd.read_parquet(wide), read_parquet_export(grouped),
+                                  check_exact=True)
+    with pytest.raises(SystemExit):
+        main(["decode", str(blf_log), "-o", str(wide), "--parquet-layout", "tall"])
 
 
 def test_asc_and_candump_give_same_counts(tmp_path, capsys):
