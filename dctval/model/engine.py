@@ -67,27 +67,6 @@ def mean_torque(omega: float, pedal: float, map_speed: np.ndarray, full_load: np
 
 
 @njit(cache=True)
-def interp_rows(x: float, table: np.ndarray, rx: int, ry: int) -> float:
-    """:func:`interp_table` of rows ``rx`` (abscissae) and ``ry`` of a 2-D ``table`` (kernel;
-    indexes the table in place, no row views)."""
-    n = table.shape[1]
-    if x <= table[rx, 0]:
-        return table[ry, 0]
-    if x >= table[rx, n - 1]:
-        return table[ry, n - 1]
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if table[rx, mid] <= x:
-            lo = mid
-        else:
-            hi = mid
-    f = (x - table[rx, lo]) / (table[rx, hi] - table[rx, lo])
-    return table[ry, lo] + f * (table[ry, hi] - table[ry, lo])
-
-
-@njit(cache=True)
 def map_torques(omega: float, engmap: np.ndarray) -> tuple[float, float]:
     """Full-load and drag torque [N·m] at ``omega`` [rad/s] from the rows (speed, full load,
     drag) of ``engmap``: :func:`interp_table` of both curves with one search (kernel)."""
@@ -137,11 +116,9 @@ def harmonic_factor_rows(theta: float, harm: np.ndarray) -> float:
 @njit(cache=True)
 def harmonic_factor(theta: float, orders: np.ndarray, amplitudes: np.ndarray,
                     phases: np.ndarray) -> float:
-    """:math:`\\sum_n A_n \\sin(n\\theta + \\phi_n)` [1] at crank angle ``theta`` [rad]."""
-    s = 0.0
-    for k in range(orders.shape[0]):
-        s += amplitudes[k] * math.sin(orders[k] * theta + phases[k])
-    return s
+    """:math:`\\sum_n A_n \\sin(n\\theta + \\phi_n)` [1] at crank angle ``theta`` [rad]: the
+    right-hand side's :func:`harmonic_factor_rows` on the three rows (one law, one kernel)."""
+    return harmonic_factor_rows(theta, np.vstack((orders, amplitudes, phases)))
 
 
 @njit(cache=True)

@@ -76,29 +76,23 @@ def mesh_stiffness(theta1: float, teeth: float, gamma: float, k_mean: float,
                    coeffs: np.ndarray) -> tuple[float, float]:
     """Mesh stiffness k(θ₁) [N/m] (eq. 3) and its derivative dk/dθ₁ [N/(m·rad)] (kernel).
 
-    The harmonics cos(lφ), sin(lφ) come from the angle-addition recurrence, so one cosine and
-    one sine are evaluated per call whatever the number of terms.
+    ``coeffs`` [N/m]: the Fourier coefficients a_l, l = 1 … n. The right-hand side's
+    :func:`mesh_stiffness_row` on a one-row table (the same arithmetic, so tests of this
+    function test the kernel the model runs).
     """
-    base = teeth * theta1 + gamma
-    c1 = math.cos(base)
-    s1 = math.sin(base)
-    c = c1
-    s = s1
-    k = k_mean
-    dk = 0.0
-    for i in range(coeffs.shape[0]):
-        lf = i + 1.0
-        k += coeffs[i] * c
-        dk -= coeffs[i] * lf * teeth * s
-        c, s = c * c1 - s * s1, s * c1 + c * s1
-    return k, dk
+    return mesh_stiffness_row(theta1, teeth, gamma, k_mean,
+                              np.ascontiguousarray(coeffs).reshape((1, coeffs.shape[0])), 0)
 
 
 @njit(cache=True)
 def mesh_stiffness_row(theta1: float, teeth: float, gamma: float, k_mean: float,
                        coeffs: np.ndarray, row: int) -> tuple[float, float]:
-    """:func:`mesh_stiffness` with the harmonics of row ``row`` of the 2-D ``coeffs`` (kernel;
-    indexes the table in place, no row view)."""
+    """Mesh stiffness k(θ₁) [N/m] (eq. 3) and dk/dθ₁ [N/(m·rad)] with the Fourier coefficients
+    [N/m] of row ``row`` of the 2-D ``coeffs`` (kernel; indexes the table in place, no row view).
+
+    The harmonics cos(lφ), sin(lφ) come from the angle-addition recurrence, so one cosine and
+    one sine are evaluated per call whatever the number of terms.
+    """
     base = teeth * theta1 + gamma
     c1 = math.cos(base)
     s1 = math.sin(base)
