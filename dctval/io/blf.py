@@ -55,10 +55,8 @@ from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from decimal import Decimal
 from pathlib import Path
-from typing import cast
 
 import numpy as np
-from can.io.blf import TSystemTime, systemtime_to_timestamp
 
 from dctval.core.errors import InputError
 from dctval.core.progress import Progress
@@ -88,6 +86,27 @@ SPLICE_BYTES = 256
 READ_AHEAD = 16
 #: Decompressed bytes (declared, each capped at MAX_CONTAINER) in flight at most [bytes].
 READ_AHEAD_BYTES = 32 << 20
+
+
+def systemtime_to_timestamp(systemtime: tuple[int, ...]) -> float:
+    """POSIX time [s] of a BLF header's SYSTEMTIME, read as UTC, as python-can reads it.
+
+    ``systemtime`` is (year, month, day of week, day, hour, minute, second, millisecond);
+    the day of week is ignored. A date that does not exist gives 0 (python-can's
+    ``systemtime_to_timestamp`` too; the frames' times are then relative to the logger's
+    start). Written here so that reading a BLF imports no python-can, whose import pulls in
+    asammdf (~0.5 s).
+    """
+    import datetime
+
+    year, month, _, day, hour, minute, second, millisecond = systemtime[:8]
+    try:
+        return datetime.datetime(year, month, day, hour, minute, second, millisecond * 1000,
+                                 tzinfo=datetime.UTC).timestamp()
+    except (ValueError, OverflowError):
+        return 0
+
+
 def read_blf(path: str | os.PathLike[str], *, progress: bool | None = None) -> FrameTable:
     """Read every CAN frame of a BLF file (also ``.blf.gz``) into a :class:`FrameTable`.
 
@@ -173,7 +192,7 @@ def parse_blf(
                          "byte 0")
     header_size = header[1]
     declared_size = header[10]
-    start_timestamp = systemtime_to_timestamp(cast(TSystemTime, header[14:22]))
+    start_timestamp = systemtime_to_timestamp(header[14:22])
 
     containers, structure_end = scan_containers(content, header_size, report)
     lost = max(declared_size, structure_end) - size

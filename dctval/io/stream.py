@@ -20,7 +20,6 @@ import mmap
 import os
 from collections.abc import Iterator
 from pathlib import Path
-from typing import cast
 
 import numpy as np
 
@@ -148,8 +147,6 @@ def _blf_chunks(path: Path, chunk_frames: int,
     count equals the whole-file read. If the BLF module's internals are renamed, only this
     function changes.
     """
-    from can.io.blf import TSystemTime, systemtime_to_timestamp
-
     from dctval.core.progress import Progress
     from dctval.io import blf
     from dctval.io.blf_containers import scan_containers
@@ -164,7 +161,7 @@ def _blf_chunks(path: Path, chunk_frames: int,
         if header[0] != b"LOGG":
             raise InputError(path, f"not a BLF file: signature {header[0]!r} instead of "
                              "b'LOGG'", "byte 0")
-        start_timestamp = systemtime_to_timestamp(cast(TSystemTime, header[14:22]))
+        start_timestamp = blf.systemtime_to_timestamp(header[14:22])
         # the scan reads one header per container: no read-ahead of the payloads between
         # (which would make the whole file resident), and nothing kept mapped after it
         if hasattr(mmap, "MADV_RANDOM") and hasattr(content, "madvise"):

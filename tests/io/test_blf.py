@@ -355,3 +355,19 @@ def test_property_any_traffic_equals_blfreader(tmp_path_factory):
         assert_matches_messages(read_blf(path), python_can(path))
 
     check()
+
+
+@pytest.mark.parametrize("systemtime", [
+    (2024, 2, 4, 29, 23, 59, 58, 999), (1980, 1, 2, 1, 0, 0, 0, 0), (2038, 1, 2, 19, 3, 14, 8, 1),
+    (0, 0, 0, 0, 0, 0, 0, 0), (2023, 2, 3, 29, 0, 0, 0, 0), (2023, 13, 0, 1, 0, 0, 0, 0),
+    (2023, 1, 0, 1, 24, 0, 0, 0), (2023, 1, 0, 1, 0, 0, 0, 1000), (65535,) * 8,
+    (9999, 12, 5, 31, 23, 59, 59, 999),
+])
+def test_start_time_as_python_can(systemtime):
+    """The header's SYSTEMTIME → POSIX time, read without importing python-can, equals
+    python-can's ``systemtime_to_timestamp`` (0 for a date that does not exist)."""
+    from can.io.blf import systemtime_to_timestamp as reference
+
+    from dctval.io.blf import systemtime_to_timestamp
+
+    assert systemtime_to_timestamp(systemtime) == reference(systemtime)
