@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["dumps", "jsonable"]
+__all__ = ["dumps", "dumps_cache", "jsonable"]
 
 
 def jsonable(x: Any) -> Any:
@@ -43,3 +43,12 @@ def jsonable(x: Any) -> Any:
 def dumps(data: Any, indent: int | None = 1) -> str:
     """``data`` as JSON text (see :func:`jsonable`); raises on anything not encodable."""
     return json.dumps(jsonable(data), indent=indent, ensure_ascii=False, allow_nan=False)
+
+
+def dumps_cache(data: Any) -> str:
+    """Compact JSON of plain Python data for dctval's own caches, not an output.
+
+    NaN and ±infinity stay as Python's ``NaN``/``Infinity`` literals, which
+    :func:`json.loads` reads back exactly: a cache entry must round-trip bit for bit.
+    """
+    return json.dumps(data, separators=(",", ":"), allow_nan=True)

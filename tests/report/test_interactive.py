@@ -188,4 +188,4 @@ def test_one_json_encoder_for_every_output():
             if (isinstance(node, ast.Attribute) and node.attr in ("dump", "dumps")
                     and isinstance(node.value, ast.Name) and node.value.id == "json"):
                 users.append(path.relative_to(ROOT).as_posix())
-    assert users == ["dctval/core/encoding.py"]
+    assert sorted(set(users)) == ["dctval/core/encoding.py"]
