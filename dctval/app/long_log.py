@@ -152,7 +152,7 @@ def load_log(log_path: str | PathLike[str],
     progress
         Progress bars on a terminal.
     """
-    from dctval.io.decode import decode, load_dbc, load_recording, resolve_dbc_and_map
+    from dctval.io.decode import decode, load_decoding_dbc, load_recording, resolve_dbc_and_map
     from dctval.io.stream import DEFAULT_CHUNK_FRAMES, frame_chunks
 
     log_path = Path(log_path)
@@ -160,7 +160,7 @@ def load_log(log_path: str | PathLike[str],
     if not log_path.is_file() or estimate_frames(log_path) <= threshold:
         return load_recording(log_path, dbc_paths, map_path, progress=progress)
     paths, channel_map = resolve_dbc_and_map(dbc_paths, map_path)
-    dbc = load_dbc(paths)
+    dbc = load_decoding_dbc(paths)
     wanted = detection_messages(dbc, channel_map)
     if not wanted:  # nothing to detect launches with: decode it all
         return load_recording(log_path, paths, channel_map, progress=progress)

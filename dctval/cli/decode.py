@@ -192,7 +192,7 @@ def _bus_dbcs(args: argparse.Namespace):
     """``--bus-dbc`` pairs → (channel name → merged database, channel map)."""
     from dctval.core.channels import parse_bus
     from dctval.core.errors import InputError
-    from dctval.io.decode import load_dbc, resolve_dbc_and_map
+    from dctval.io.decode import load_decoding_dbc, resolve_dbc_and_map
 
     if args.dbc or args.channel is not None:
         raise InputError(None, "--bus-dbc binds each DBC to its channel: do not combine it "
@@ -203,14 +203,14 @@ def _bus_dbcs(args: argparse.Namespace):
         buses.setdefault(channel.strip(), []).append(Path(path))
     every = [p for paths in buses.values() for p in paths]
     _, channel_map = resolve_dbc_and_map(every, args.map)
-    return {ch: load_dbc(paths) for ch, paths in buses.items()}, channel_map
+    return {ch: load_decoding_dbc(paths) for ch, paths in buses.items()}, channel_map
 
 
 def run(args: argparse.Namespace) -> int:
     """Decode ``args.log`` and print the summary; write ``args.output`` if given."""
     from dctval.core.channels import parse_bus
     from dctval.io.data_warnings import data_warnings
-    from dctval.io.decode import decode, load_dbc, resolve_dbc_and_map
+    from dctval.io.decode import decode, load_decoding_dbc, resolve_dbc_and_map
     from dctval.io.readers import read_frames
     from dctval.io.writers import check_export_path, write_recording
 
@@ -223,7 +223,7 @@ def run(args: argparse.Namespace) -> int:
         dbc, channel_map = _bus_dbcs(args)
     else:
         dbc_paths, channel_map = resolve_dbc_and_map(args.dbc, args.map)
-        dbc = load_dbc(dbc_paths)
+        dbc = load_decoding_dbc(dbc_paths)
     if out is not None and not args.bus_dbc:
         return _run_streamed(args, dbc, channel_map)
     frames = read_frames(args.log)

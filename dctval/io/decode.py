@@ -28,13 +28,15 @@ from dctval.core.channels import ChannelMap, bus_label, load_channel_map, parse_
 from dctval.core.errors import InputError
 from dctval.core.recording import Recording, RecordingMetadata, Signal, SignalSource
 from dctval.io.dbc import dbc_label, dbc_sources, file_sha256, load_dbc
+from dctval.io.dbc_cache import load_decoding_dbc
 from dctval.io.frames import FrameTable
 from dctval.io.message_decoder import MessagePlan
 
 if TYPE_CHECKING:
     from cantools.database import Database
 
-__all__ = ["decode", "load_dbc", "load_recording", "resolve_dbc_and_map", "id_label"]
+__all__ = ["decode", "load_dbc", "load_decoding_dbc", "load_recording", "resolve_dbc_and_map",
+           "id_label"]
 
 #: Count names decode adds to ``metadata.counts``.
 DECODE_COUNTS = ("frames_read", "frames_decoded", "unknown_id", "error_frames",
@@ -61,11 +63,9 @@ def _group_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarr
         uniques = np.flatnonzero(counts_all).astype(np.uint64) | np.uint64(high << 16)
         counts = counts_all[np.flatnonzero(counts_all)]
         order = np.argsort(small, kind="stable")
-    else:
-        import pandas as pd
-
-        codes, uniques = pd.factorize(keys, sort=False)
-        uniques = np.asarray(uniques)
+    else:  # numpy's unique, not pandas' factorize: a decode imports no pandas (~0.25 s)
+        uniques, codes = np.unique(keys, return_inverse=True)
+        codes = codes.reshape(-1)
         dtype = np.uint16 if uniques.size < 65536 else np.int64
         order = np.argsort(codes.astype(dtype), kind="stable")
         counts = np.bincount(codes, minlength=uniques.size)
@@ -178,7 +178,7 @@ def _decode(frames: FrameTable, dbc, *, channel_map: ChannelMap | None, channel:
     from dctval.core.progress import Progress
 
     if isinstance(dbc, (str, PathLike, list, tuple)):
-        dbc = load_dbc(dbc)
+        dbc = load_decoding_dbc(dbc)
     report = frames.report
     log_name = report.path or "<frames>"
     n = len(frames)
@@ -467,6 +467,6 @@ def load_recording(log_path: str | PathLike[str],
     from dctval.io.readers import read_frames
 
     paths, channel_map = resolve_dbc_and_map(dbc_paths, map_path)
-    dbc = load_dbc(paths)
+    dbc = load_decoding_dbc(paths)
     frames = read_frames(log_path, progress=progress)
     return decode(frames, dbc, channel_map=channel_map, channel=channel, progress=progress)
