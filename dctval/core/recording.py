@@ -378,6 +378,8 @@ class Recording:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
+        from dctval.core.arrow import float64_array
+
         names = ["time [s]", *(f"{s.name} [{s.unit or '1'}]" for s in chosen)]
         if len(set(names)) != len(names):
             return False
@@ -385,10 +387,7 @@ class Recording:
         if any(c.dtype != np.float64 or bool(np.isnan(c).any()) for c in columns):
             return False            # NaN: the pandas path writes it as null
         # from the buffers: pa.array() would import pandas to check for pandas objects
-        table = pa.Table.from_arrays(
-            [pa.Array.from_buffers(pa.float64(), len(c),
-                                   [None, pa.py_buffer(np.ascontiguousarray(c))])
-             for c in columns], names=names)
+        table = pa.Table.from_arrays([float64_array(c) for c in columns], names=names)
         with atomic_path(path) as tmp:
             pq.write_table(table, tmp)
         return True

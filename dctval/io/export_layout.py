@@ -42,6 +42,8 @@ from typing import Any
 
 import numpy as np
 
+from dctval.core.arrow import bool_array, float64_array, int32_array, string_array
+
 __all__ = ["GROUP_COLUMNS", "Group", "group_table", "groups_of", "parquet_schema",
            "read_parquet_export", "read_parquet_signals"]
 
@@ -79,14 +81,14 @@ def group_table(groups: Sequence[Group], schema: Any) -> Any:
     times = (np.concatenate([np.asarray(g[2], np.float64) for g in groups]) if rows
              else np.zeros(0))
     list_type = pa.list_(pa.float64())
-    arrays = [pa.array([g[0] for g in groups], pa.string()),
-              pa.array([g[1] for g in groups], pa.int32()),
-              pa.ListArray.from_arrays(pa.array(offsets.astype(np.int32)), pa.array(times))]
+    arrays = [string_array([g[0] for g in groups]),
+              int32_array([g[1] for g in groups]),
+              pa.ListArray.from_arrays(int32_array(offsets), float64_array(times))]
     where = {}
     for r, g in enumerate(groups):
         for name in g[3]:
             where[name] = r
-    empty = pa.array(np.zeros(0))
+    empty = float64_array(np.zeros(0))
     for name in schema.names[len(GROUP_COLUMNS):]:
         r = where.get(name)
         if r is None:
@@ -101,8 +103,8 @@ def group_table(groups: Sequence[Group], schema: Any) -> Any:
         validity = np.zeros(rows, bool)
         validity[r] = True
         arrays.append(pa.ListArray.from_arrays(
-            pa.array(col_offsets), pa.array(values) if values.size else empty,
-            mask=pa.array(~validity)))
+            int32_array(col_offsets), float64_array(values) if values.size else empty,
+            mask=bool_array(~validity)))
     return pa.Table.from_arrays(arrays, schema=schema)
 
 

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from dctval.core.arrow import float64_array
 from dctval.core.encoding import dumps
 from dctval.io.export_layout import GROUP_COLUMNS, Group, group_table, parquet_schema
 from dctval.io.writers import PARQUET_OPTIONS
@@ -165,7 +166,7 @@ class ParquetSpool:
             table = group_table(_groups(rows, self.keys, names), self.writer.schema)
         else:
             times, columns = wide_columns(rows, self.keys)
-            arrays = [pa.array(times)]
+            arrays = [float64_array(times)]
             for _, col in columns:
                 arrays.append(pa.nulls(times.size, pa.float64()) if col is None else col)
             table = pa.Table.from_arrays(arrays, schema=self.writer.schema)
