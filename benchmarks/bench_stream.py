@@ -139,12 +139,12 @@ exported = clock("streamed export", lambda: decode_to_file(log, db, out).metadat
 if out.endswith(".parquet"):  # the earlier wide layout and its settings, for the ratio
     import dctval.io.stream_decode as sd
     import dctval.io.stream_sinks as sinks
-    spool, options = sd.ParquetSpool, sinks.PARQUET_OPTIONS
+    spool, options = sd.ParquetSpool, sinks.parquet_options
     sd.ParquetSpool = lambda tmp, grouped=True: spool(tmp, grouped=False)
-    sinks.PARQUET_OPTIONS = {"use_dictionary": False}
+    sinks.parquet_options = lambda schema: {"use_dictionary": False}
     wide = clock("... wide layout (before)", lambda: decode_to_file(
         log, db, out, chunk_frames=1 << 16).metadata.counts["frames_read"], repeat=1)
-    sd.ParquetSpool, sinks.PARQUET_OPTIONS = spool, options
+    sd.ParquetSpool, sinks.parquet_options = spool, options
     print(f"  grouped layout: {exported / wide:.1f}x the frames/s of the wide one", flush=True)
 print(f"  in process: {exported:.2f} M frames/s = {exported / 2.0:.2f}x the target of "
       "2 M frames/s", flush=True)

@@ -44,11 +44,14 @@ import numpy as np
 
 from dctval.core.arrow import bool_array, float64_array, int32_array, string_array
 
-__all__ = ["GROUP_COLUMNS", "Group", "group_table", "groups_of", "parquet_schema",
-           "read_parquet_export", "read_parquet_signals"]
+__all__ = ["GROUP_COLUMNS", "Group", "TIME_COLUMN", "group_table", "groups_of",
+           "parquet_options", "parquet_schema", "read_parquet_export", "read_parquet_signals"]
+
+#: The time column of both layouts (the wide table's index, each group's sample times).
+TIME_COLUMN = "time [s]"
 
 #: The columns before the signal columns.
-GROUP_COLUMNS = ("message", "channel", "time [s]")
+GROUP_COLUMNS = ("message", "channel", TIME_COLUMN)
 
 #: One group of a chunk: (message or None, channel or None, relative times [s],
 #: {signal column name: values}).
@@ -61,8 +64,32 @@ def parquet_schema(signal_names: Sequence[str], metadata: dict[bytes, bytes] | N
 
     values = pa.list_(pa.float64())
     return pa.schema([pa.field("message", pa.string()), pa.field("channel", pa.int32()),
-                      pa.field("time [s]", values)]
+                      pa.field(TIME_COLUMN, values)]
                      + [pa.field(name, values) for name in signal_names], metadata=metadata)
+
+
+def parquet_options(schema: Any) -> dict[str, Any]:
+    """Parquet writer options of the exports for ``schema`` (a ``pyarrow.Schema``).
+
+    Snappy and statistics as pyarrow's defaults; dictionary encoding for every column but the
+    time: decoded CAN values are few distinct raw steps × a factor, so a dictionary halves
+    them, while the times are all distinct and a dictionary on them is built only to be
+    dropped when it outgrows its page. Measured on a row group of the grouped layout
+    (263,000 frames of ``benchmarks/bench_stream.py``'s log, 19 MB of values): everything
+    dictionary-encoded (pyarrow's default) 44 ms and 4.05 MB; without a dictionary on the
+    time 34 ms and 3.75 MB; no dictionary at all 51 ms and 8.3 MB; uncompressed 13 ms but
+    19 MB. The encodings are the plain and dictionary ones every Parquet reader knows.
+    """
+    import pyarrow as pa
+
+    dictionary = []
+    for field in schema:
+        if field.name == TIME_COLUMN:
+            continue
+        # Parquet names a list's values <name>.list.element (pyarrow's compliant nesting)
+        dictionary.append(f"{field.name}.list.element" if pa.types.is_list(field.type)
+                          else field.name)
+    return {"use_dictionary": dictionary}
 
 
 def group_table(groups: Sequence[Group], schema: Any) -> Any:

@@ -19,8 +19,14 @@ import numpy as np
 
 from dctval.core.arrow import float64_array
 from dctval.core.encoding import dumps
-from dctval.io.export_layout import GROUP_COLUMNS, Group, group_table, parquet_schema
-from dctval.io.writers import PARQUET_OPTIONS
+from dctval.io.export_layout import (
+    GROUP_COLUMNS,
+    TIME_COLUMN,
+    Group,
+    group_table,
+    parquet_options,
+    parquet_schema,
+)
 
 __all__ = ["Key", "Mf4Sink", "ParquetSpool", "wide_columns"]
 
@@ -161,7 +167,7 @@ class ParquetSpool:
             seg_names = {k: names[k] for k in self.keys}
             self.files.append((path, list(self.keys), seg_names))
             schema = self._schema([seg_names[k] for k in self.keys], meta)
-            self.writer = pq.ParquetWriter(path, schema, **PARQUET_OPTIONS)
+            self.writer = pq.ParquetWriter(path, schema, **parquet_options(schema))
         if self.grouped:
             table = group_table(_groups(rows, self.keys, names), self.writer.schema)
         else:
@@ -179,7 +185,7 @@ class ParquetSpool:
         metadata = {b"dctval": dumps(meta, indent=None).encode()}
         if self.grouped:
             return parquet_schema(signal_names, metadata)
-        return pa.schema([pa.field("time [s]", pa.float64())]
+        return pa.schema([pa.field(TIME_COLUMN, pa.float64())]
                          + [pa.field(name, pa.float64()) for name in signal_names],
                          metadata=metadata)
 
@@ -216,7 +222,7 @@ class ParquetSpool:
         import pyarrow as pa
 
         n = table.num_rows
-        lead = list(GROUP_COLUMNS) if self.grouped else ["time [s]"]
+        lead = list(GROUP_COLUMNS) if self.grouped else [TIME_COLUMN]
         arrays = [table.column(c) for c in lead]
         for k in final:
             arrays.append(table.column(seg_names[k]) if k in seg_names
@@ -228,7 +234,7 @@ class ParquetSpool:
         import pyarrow.parquet as pq
 
         names = dict(zip(final, schema.names[len(GROUP_COLUMNS) if self.grouped else 1:]))
-        with pq.ParquetWriter(self.tmp, schema, **PARQUET_OPTIONS) as writer:
+        with pq.ParquetWriter(self.tmp, schema, **parquet_options(schema)) as writer:
             for table in self._tables(final, names):
                 writer.write_table(table.cast(schema))
 

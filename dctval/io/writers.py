@@ -492,32 +492,28 @@ def _export_parquet(frame: Any, path: Path, meta: dict) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    from dctval.io.export_layout import parquet_options
+
     table = pa.Table.from_pandas(frame.reset_index(), preserve_index=False)
     schema_meta = dict(table.schema.metadata or {})
     schema_meta[b"dctval"] = dumps(meta, indent=None).encode()
-    pq.write_table(table.replace_schema_metadata(schema_meta), path)
+    pq.write_table(table.replace_schema_metadata(schema_meta), path,
+                   **parquet_options(table.schema))
 
 
 def _export_parquet_groups(signals: list[Any], path: Path, meta: dict) -> None:
     """The channel-group layout of :mod:`dctval.io.export_layout`, one row per group."""
     import pyarrow.parquet as pq
 
-    from dctval.io.export_layout import group_table, groups_of, parquet_schema
+    from dctval.io.export_layout import group_table, groups_of, parquet_options, parquet_schema
 
     schema = parquet_schema([s.name for s in signals],
                             {b"dctval": dumps(meta, indent=None).encode()})
-    pq.write_table(group_table(groups_of(signals), schema), path, **PARQUET_OPTIONS)
+    pq.write_table(group_table(groups_of(signals), schema), path, **parquet_options(schema))
 
 
 #: Rows of a CSV export formatted at a time (bounds the text held in memory).
 _CSV_ROWS = 65536
-
-#: Parquet writer options of the exports: pyarrow's defaults (dictionary encoding, snappy,
-#: statistics). Measured on the grouped layout (2 M frames, ``benchmarks/bench_stream.py``'s
-#: log): 0.53 s and 30 MB; without dictionary 0.52 s and 62 MB (decoded CAN values are few
-#: distinct raw steps × a factor); uncompressed plain 0.32 s but 144 MB; zstd(1) 0.78 s.
-PARQUET_OPTIONS: dict[str, Any] = {}
-
 
 def _export_mf4(signals: list[Any], path: Path, start: float, meta: dict) -> None:
 

@@ -278,6 +278,29 @@ def test_wide_parquet_layout_is_a_flat_table_streamed_and_in_memory(tmp_path, lo
         assert meta["start_time"] == pytest.approx(rec.metadata.start_time, abs=1e-9)
 
 
+@pytest.mark.parametrize("layout", ["groups", "wide"])
+def test_parquet_dictionary_encodes_the_values_not_the_times(tmp_path, long_blf, db,
+                                                             layout) -> None:
+    """Every signal column is dictionary-encoded and no time column is, in the streamed
+    export (one segment, and several rewritten into one) and the in-memory one: a column
+    path pyarrow does not know would silently turn the dictionary off (files twice as big)."""
+    rec = decode(read_frames(long_blf), db)
+    paths = [write_recording(rec, tmp_path / "memory.parquet", parquet_layout=layout)]
+    for chunk in (10**6, 3333):
+        paths.append(decode_to_file(long_blf, db, tmp_path / f"stream{chunk}.parquet",
+                                    chunk_frames=chunk, parquet_layout=layout).output)
+    for path in paths:
+        meta = pq.ParquetFile(path).metadata
+        assert meta.num_columns >= 8
+        for g in range(meta.num_row_groups):
+            for i in range(meta.num_columns):
+                column = meta.row_group(g).column(i)
+                dictionary = "RLE_DICTIONARY" in column.encodings
+                is_time = column.path_in_schema.split(".")[0] == "time [s]"
+                assert dictionary != is_time, (path.name, column.path_in_schema,
+                                               column.encodings)
+
+
 def test_unknown_parquet_layout_is_refused_before_reading(tmp_path, long_blf, db) -> None:
     from dctval.core.errors import InputError
 
