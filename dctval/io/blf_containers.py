@@ -7,6 +7,15 @@ A BLF file is a file header followed by objects, nearly all ``LOG_CONTAINER`` s 
 container with a cap (:data:`MAX_CONTAINER`); :func:`expected_size` is how many bytes a
 container may be believed to inflate to when sizing the output. See :mod:`dctval.io.blf`
 for what each count means to a user.
+
+Inflating is most of a BLF read's CPU. Where the ``deflate`` package (libdeflate; installed
+with asammdf on x86-64) is present, a container whose declared size holds its payload is
+inflated by libdeflate in one call, ~1.6× faster than zlib (measured on the 128 KiB
+containers of ``benchmarks/bench_stream.py``'s log: 247 against 389 µs of CPU each; both
+release the GIL). libdeflate decodes a complete stream only, checksum verified, into at most
+the declared size: anything else it refuses — a truncated or damaged stream, a declared size
+too small, a zip bomb — goes through zlib exactly as without it, so the payloads and
+statuses are the same either way.
 """
 
 from __future__ import annotations
@@ -18,6 +27,15 @@ from dataclasses import dataclass
 
 from dctval.io import blf_objects as obj
 from dctval.io.frames import ReadReport
+
+try:  # libdeflate: optional, a faster inflate of complete streams (see the module docstring)
+    from deflate import DeflateError as _DeflateError
+    from deflate import zlib_decompress as _fast_inflate
+except ImportError:  # pragma: no cover - not on every platform
+    _fast_inflate = None
+
+    class _DeflateError(Exception):  # type: ignore[no-redef]
+        pass
 
 #: signature, header size, header version, object size, object type.
 OBJECT_HEADER = struct.Struct("<4sHHLL")
@@ -188,6 +206,11 @@ def inflate(content: bytes | mmap.mmap, c: Container) -> tuple[bytes | None, str
             return bytes(raw), "ok"
         if c.method != ZLIB_DEFLATE:
             return None, "unsupported"
+        if _fast_inflate is not None and 0 < c.size <= MAX_CONTAINER:
+            try:
+                return _fast_inflate(raw, c.size), "ok"
+            except _DeflateError:
+                pass  # not a complete stream within the declared size: zlib decides below
         # A decompressobj (like python-can) also returns what a truncated stream holds;
         # max_length bounds the memory a zip bomb can take.
         inflater = zlib.decompressobj()
