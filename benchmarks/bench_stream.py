@@ -14,7 +14,7 @@ for 10 M frames) and deleted afterwards unless ``--keep``. Each measurement is a
 (``read_frames`` + ``decode`` + ``write_recording``) on the smallest log, for the ratio.
 
 Printed per log: frames/s end to end (the subprocess's wall time) and after startup (minus the
-wall time of a 5000-frame decode: interpreter, imports, DBC, ~3 s), peak RSS, and, for the
+wall time of a 5000-frame decode: interpreter, imports, DBC, ~1-1.6 s), peak RSS, and, for the
 smallest log, in one process after a warm-up (best of 3): read, read + decode, the streamed
 export, and for Parquet the same export in the earlier wide layout with its settings (one row
 per frame, 81 mostly null columns, no dictionary, chunks of 65536 frames), with the ratios
