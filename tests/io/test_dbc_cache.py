@@ -86,6 +86,28 @@ def test_bundled_logs_decode_alike(log, dbc, cache_dir):
     _same_recordings(reference, decode(read_frames(REPO / "logs_sample" / log), view))
 
 
+def test_foreign_car_decodes_alike_with_its_map(tmp_path, cache_dir):
+    """The community-DBC car (free-text units, a sign-flipped ESP acceleration, wheel speeds
+    in rpm, a message one byte short), decoded with its channel map: the cache hit gives
+    the recording of the cantools database, mapped quantities and their fixes included."""
+    from foreign_car import write_foreign_car
+
+    from dctval.core.channels import load_channel_map
+
+    log, dbc, map_path = write_foreign_car(tmp_path)
+    cmap = load_channel_map(map_path)
+    reference = decode(read_frames(log), load_dbc(dbc), channel_map=cmap)
+    load_decoding_dbc(dbc)
+    view = load_decoding_dbc(dbc)
+    assert isinstance(view, DbcView) and list(cache_dir.glob("*.json"))
+    got = decode(read_frames(log), view, channel_map=cmap)
+    _same_recordings(reference, got)
+    assert reference.metadata.counts["frames_decoded"] > 0
+    for quantity in ("engine_speed", "accel_x"):
+        np.testing.assert_array_equal(got.quantity(quantity).values,
+                                      reference.quantity(quantity).values)
+
+
 def test_json_round_trip_keeps_ints_floats_and_tables():
     db = load_dbc(PRODUCTION_DBC)
     view = snapshot(db)
