@@ -176,13 +176,13 @@ def read_parquet_signals(path: str | os.PathLike[str]) -> dict[str, Any]:
     for name in table.column_names[len(GROUP_COLUMNS):]:
         column = table.column(name)
         rows = pc.invert(pc.is_null(column))
-        t = pc.list_flatten(pc.filter(table.column("time [s]"), rows))
+        t = pc.list_flatten(pc.filter(table.column(TIME_COLUMN), rows))
         values = pc.list_flatten(pc.filter(column, rows))
         t = t.to_numpy() if len(t) else np.zeros(0)
         values = values.to_numpy() if len(values) else np.zeros(0)
         if isinstance(t, pa.ChunkedArray):  # pragma: no cover - older pyarrow
             t, values = t.to_numpy(), values.to_numpy()
-        out[name] = pd.Series(values, index=pd.Index(t, name="time [s]"), name=name)
+        out[name] = pd.Series(values, index=pd.Index(t, name=TIME_COLUMN), name=name)
     return out
 
 
@@ -199,7 +199,7 @@ def read_parquet_export(path: str | os.PathLike[str]) -> Any:
         t, idx = np.unique(s.index.to_numpy(), return_index=True)
         series.append(pd.Series(s.to_numpy()[idx], index=t, name=name))
     if not series:
-        return pd.DataFrame(columns=["time [s]"])
+        return pd.DataFrame(columns=[TIME_COLUMN])
     wide = pd.concat(series, axis=1).sort_index()
-    wide.index.name = "time [s]"
+    wide.index.name = TIME_COLUMN
     return wide.reset_index()
